@@ -1,0 +1,62 @@
+"""Planner interface: ``plan(t, own_state, target_estimate) -> Plan``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from boresight.target import TargetState
+
+__all__ = ["Plan", "SolverStats", "Planner", "TargetEstimate"]
+
+#: What the planner knows of the target: the target state (north, east, down, speed, heading).
+TargetEstimate = TargetState
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """How a plan was obtained."""
+
+    time_s: float
+    iterations: int = 0
+    status: str = "ok"
+    success: bool = True
+    fallback: bool = False
+
+
+@dataclass
+class Plan:
+    """A planner's answer.
+
+    Either ``controls`` (piecewise constant over nodes of ``node_dt`` seconds from ``t0``) or a
+    ``feedback`` law ``(t, x) -> u`` (a guidance + autopilot plan) defines the control
+    ``u = (fx, fy, fz, l, m, n)``: non-gravitational body forces [N] and moments [N m].
+    """
+
+    t0: float
+    horizon_s: float
+    stats: SolverStats
+    node_dt: float = 0.0
+    controls: np.ndarray | None = None          # (N, 6)
+    predicted_states: np.ndarray | None = None  # (N + 1, 12)
+    feedback: Callable[[float, np.ndarray], np.ndarray] | None = None
+    info: dict[str, float] = field(default_factory=dict)
+
+    def control(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The control to apply at time ``t`` in state ``x``."""
+        if self.feedback is not None:
+            return self.feedback(t, x)
+        assert self.controls is not None and self.node_dt > 0
+        k = int(np.clip((t - self.t0) // self.node_dt, 0, len(self.controls) - 1))
+        return self.controls[k]
+
+
+class Planner(Protocol):
+    """Anything that turns the own state and a target estimate into a :class:`Plan`."""
+
+    name: str
+
+    def plan(self, t: float, own_state: np.ndarray, target: TargetEstimate) -> Plan: ...

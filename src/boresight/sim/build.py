@@ -1,0 +1,99 @@
+"""Turn a validated :class:`~boresight.sim.scenario.Scenario` into the objects of a run.
+
+This is the one place where the scenario's edge units (degrees) become SI radians.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from boresight.aircraft import AircraftParams, Envelope
+from boresight.camera import Camera
+from boresight.planning.baselines import BaselinePlanner, BaselineSettings
+from boresight.sim.closed_loop import Setup, initial_state
+from boresight.sim.scenario import RecordedTarget, Scenario, builtin_track_path
+from boresight.target import (
+    ConstantTurn,
+    RandomAgile,
+    RecordedTrack,
+    Sinusoid,
+    StopAndGo,
+    Straight,
+    TargetMotion,
+)
+
+__all__ = ["build_setup", "build_envelope", "build_camera", "build_target", "build_params"]
+
+rad = math.radians
+
+
+def build_params(sc: Scenario) -> AircraftParams:
+    p = AircraftParams.aerosonde()
+    if sc.aircraft.mass_kg is not None:
+        p = dataclasses.replace(p, mass=sc.aircraft.mass_kg)
+    return p
+
+
+def build_envelope(sc: Scenario) -> Envelope:
+    e = sc.aircraft.envelope
+    return Envelope(
+        airspeed_min=e.airspeed_min_mps, airspeed_max=e.airspeed_max_mps,
+        roll_max=rad(e.roll_max_deg), pitch_max=rad(e.pitch_max_deg),
+        alpha_min=rad(e.alpha_min_deg), alpha_max=rad(e.alpha_max_deg),
+        beta_max=rad(e.beta_max_deg), p_max=rad(e.p_max_dps), q_max=rad(e.q_max_dps),
+        r_max=rad(e.r_max_dps), altitude_min=e.altitude_min_m, altitude_max=e.altitude_max_m,
+        fx_min=e.fx_min_N, fx_max=e.fx_max_N, fy_max=e.fy_max_N, fz_min=e.fz_min_N,
+        fz_max=e.fz_max_N, l_max=e.l_max_Nm, m_max=e.m_max_Nm, n_max=e.n_max_Nm)
+
+
+def build_camera(sc: Scenario) -> Camera:
+    c = sc.camera
+    return Camera(elevation=rad(c.elevation_deg), azimuth=rad(c.azimuth_deg),
+                  fov=rad(c.fov_deg), max_range=c.max_range_m, width_px=c.width_px,
+                  height_px=c.height_px)
+
+
+def build_target(sc: Scenario, rng: np.random.Generator) -> TargetMotion:
+    tg = sc.target
+    if isinstance(tg, RecordedTarget):
+        path = (builtin_track_path(tg.path.removeprefix("builtin:"))
+                if tg.path.startswith("builtin:") else tg.path)
+        return RecordedTrack.from_csv(path)
+    common = dict(north0=tg.north_m, east0=tg.east_m, speed=tg.speed_mps,
+                  heading=rad(tg.heading_deg))
+    match tg.kind:
+        case "straight":
+            return Straight(**common)
+        case "sinusoid":
+            return Sinusoid(**common, amplitude=tg.amplitude_m, period=tg.period_s)
+        case "turn":
+            return ConstantTurn(**common, turn_rate=rad(tg.turn_rate_dps))
+        case "agile":
+            return RandomAgile(**common, duration=sc.duration_s, rng=rng,
+                               max_accel=tg.max_accel_mps2,
+                               max_turn_rate=rad(tg.max_turn_rate_dps),
+                               speed_min=tg.speed_min_mps, speed_max=tg.speed_max_mps,
+                               change_interval=(tg.change_min_s, tg.change_max_s))
+        case "stop-and-go":
+            return StopAndGo(**common, go_s=tg.go_s, stop_s=tg.stop_s, accel=tg.accel_mps2)
+    raise AssertionError(f"unhandled target kind {tg.kind!r}")  # pragma: no cover
+
+
+def build_setup(sc: Scenario) -> Setup:
+    """All run objects for ``sc``; randomness flows from one generator seeded by the scenario."""
+    rng = np.random.default_rng(sc.seed)
+    params, env, cam = build_params(sc), build_envelope(sc), build_camera(sc)
+    target = build_target(sc, rng)
+    ini = sc.initial
+    x0 = initial_state(ini.north_m, ini.east_m, ini.altitude_m, ini.airspeed_mps,
+                       rad(ini.heading_deg), rad(ini.roll_deg), rad(ini.pitch_deg))
+    b = sc.planner.baseline
+    planner = BaselinePlanner(params, env, cam, BaselineSettings(
+        mode=b.mode, radius_m=b.radius_m, direction=b.direction, airspeed_mps=b.airspeed_mps,
+        altitude_m=b.altitude_m), altitude_hold=ini.altitude_m)
+    return Setup(name=sc.name, params=params, envelope=env, camera=cam, target=target,
+                 planner=planner, x0=x0, duration=sc.duration_s, dt=sc.sim.dt_s,
+                 replan_period=sc.planner.replan_period_s, objective_method=sc.objective.method)

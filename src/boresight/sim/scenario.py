@@ -1,0 +1,364 @@
+"""Scenario schema: the single source of truth for every setting of a run.
+
+A scenario is YAML validated by the pydantic v2 models below. Units are in the field names
+(degrees only here, at the edge; everything is converted to SI radians when building the run).
+A YAML file, a built-in name and ``--set key.path=value`` overrides all end as one validated
+:class:`Scenario`; every failure becomes a :class:`ScenarioError` with one line naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+__all__ = [
+    "Scenario", "ScenarioError", "load_scenario", "builtin_names", "apply_overrides",
+    "parse_override",
+]
+
+DEFAULT_SCENARIO = "straight"
+
+
+class ScenarioError(ValueError):
+    """A scenario could not be read or is invalid; the message is one line naming the field."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+# --- aircraft --------------------------------------------------------------------------------
+class EnvelopeSpec(_Model):
+    """Flight envelope. Forces are non-gravitational body forces (fz < 0 is lift)."""
+
+    airspeed_min_mps: float = Field(15.0, gt=0, le=200, description="Minimum airspeed.")
+    airspeed_max_mps: float = Field(32.0, gt=0, le=300, description="Maximum airspeed.")
+    roll_max_deg: float = Field(45.0, gt=0, le=80, description="Largest |roll|.")
+    pitch_max_deg: float = Field(30.0, gt=0, le=75, description="Largest |pitch| (Euler "
+                                 "singularity at 90).")
+    alpha_min_deg: float = Field(-5.0, ge=-30, le=0, description="Smallest angle of attack.")
+    alpha_max_deg: float = Field(12.0, ge=0, le=30, description="Largest angle of attack.")
+    beta_max_deg: float = Field(5.0, gt=0, le=30, description="Largest |sideslip|.")
+    p_max_dps: float = Field(120.0, gt=0, le=720, description="Largest |roll rate|.")
+    q_max_dps: float = Field(60.0, gt=0, le=720, description="Largest |pitch rate|.")
+    r_max_dps: float = Field(60.0, gt=0, le=720, description="Largest |yaw rate|.")
+    altitude_min_m: float = Field(40.0, ge=0, description="Lowest altitude above ground.")
+    altitude_max_m: float = Field(300.0, gt=0, le=10000, description="Highest altitude.")
+    fx_min_N: float = Field(-40.0, le=0, description="Most negative axial force (drag/brake).")
+    fx_max_N: float = Field(60.0, ge=0, description="Largest axial force (thrust).")
+    fy_max_N: float = Field(25.0, ge=0, description="Largest |side force|.")
+    fz_min_N: float = Field(-400.0, le=0, description="Most negative body-z force (max lift).")
+    fz_max_N: float = Field(60.0, ge=0, description="Largest body-z force (push-over).")
+    l_max_Nm: float = Field(6.0, gt=0, description="Largest |roll moment|.")
+    m_max_Nm: float = Field(6.0, gt=0, description="Largest |pitch moment|.")
+    n_max_Nm: float = Field(4.0, gt=0, description="Largest |yaw moment|.")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> EnvelopeSpec:
+        if self.airspeed_min_mps >= self.airspeed_max_mps:
+            raise ValueError("airspeed_min_mps must be below airspeed_max_mps")
+        if self.altitude_min_m >= self.altitude_max_m:
+            raise ValueError("altitude_min_m must be below altitude_max_m")
+        return self
+
+
+class AircraftSpec(_Model):
+    preset: Literal["aerosonde"] = Field("aerosonde", description="Mass/inertia preset.")
+    mass_kg: float | None = Field(None, gt=0, le=1000, description="Override the preset mass.")
+    envelope: EnvelopeSpec = EnvelopeSpec()
+
+
+class InitialState(_Model):
+    """Aircraft start: level, wings level, flying along ``heading_deg`` at ``airspeed_mps``."""
+
+    north_m: float = Field(-150.0, ge=-1e5, le=1e5)
+    east_m: float = Field(-60.0, ge=-1e5, le=1e5)
+    altitude_m: float = Field(120.0, gt=0, le=10000)
+    airspeed_mps: float = Field(22.0, gt=0, le=300)
+    heading_deg: float = Field(0.0, ge=-360, le=360)
+    roll_deg: float = Field(0.0, ge=-80, le=80)
+    pitch_deg: float = Field(0.0, ge=-75, le=75)
+
+
+# --- camera ----------------------------------------------------------------------------------
+class CameraSpec(_Model):
+    """Fixed camera mount and sensor. elevation 90 looks straight down, 30 forward-down,
+    150 backward-down; azimuth 90 turns the camera to the right wing."""
+
+    elevation_deg: float = Field(90.0, ge=0, le=180)
+    azimuth_deg: float = Field(0.0, ge=-180, le=180)
+    fov_deg: float = Field(60.0, gt=0, lt=180, description="Full cone angle mu of eq. 11.")
+    max_range_m: float = Field(600.0, gt=0, description="Largest slant range of detection.")
+    width_px: int = Field(1280, ge=16, le=20000)
+    height_px: int = Field(960, ge=16, le=20000)
+
+
+# --- targets ---------------------------------------------------------------------------------
+class _TargetBase(_Model):
+    north_m: float = Field(0.0, ge=-1e5, le=1e5, description="Start north.")
+    east_m: float = Field(0.0, ge=-1e5, le=1e5, description="Start east.")
+    speed_mps: float = Field(5.0, ge=0, le=60, description="(Along-track) speed.")
+    heading_deg: float = Field(0.0, ge=-360, le=360, description="From north toward east.")
+
+
+class StraightTarget(_TargetBase):
+    kind: Literal["straight"]
+
+
+class SinusoidTarget(_TargetBase):
+    kind: Literal["sinusoid"]
+    amplitude_m: float = Field(50.0, ge=0, le=5000, description="Cross-track amplitude.")
+    period_s: float = Field(40.0, gt=0, le=1e5, description="Period of the weave.")
+
+
+class TurnTarget(_TargetBase):
+    kind: Literal["turn"]
+    turn_rate_dps: float = Field(3.0, ge=-90, le=90, description="Constant heading rate.")
+
+
+class AgileTarget(_TargetBase):
+    kind: Literal["agile"]
+    max_accel_mps2: float = Field(1.0, ge=0, le=20)
+    max_turn_rate_dps: float = Field(15.0, ge=0, le=180)
+    speed_min_mps: float = Field(0.0, ge=0, le=60)
+    speed_max_mps: float = Field(15.0, gt=0, le=60)
+    change_min_s: float = Field(2.0, gt=0, le=1000, description="Shortest input hold time.")
+    change_max_s: float = Field(8.0, gt=0, le=1000, description="Longest input hold time.")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> AgileTarget:
+        if self.speed_min_mps > self.speed_max_mps:
+            raise ValueError("speed_min_mps must not exceed speed_max_mps")
+        if self.change_min_s > self.change_max_s:
+            raise ValueError("change_min_s must not exceed change_max_s")
+        return self
+
+
+class StopAndGoTarget(_TargetBase):
+    kind: Literal["stop-and-go"]
+    go_s: float = Field(15.0, gt=0, le=1e4)
+    stop_s: float = Field(8.0, ge=0, le=1e4)
+    accel_mps2: float = Field(1.5, gt=0, le=20)
+
+
+class RecordedTarget(_Model):
+    kind: Literal["recorded"]
+    path: str = Field(..., min_length=1, description="CSV with columns t, north, east[, down]; "
+                      "relative paths are resolved against the scenario file, 'builtin:NAME' "
+                      "names a track shipped with boresight.")
+
+
+TargetSpec = Annotated[
+    StraightTarget | SinusoidTarget | TurnTarget | AgileTarget | StopAndGoTarget | RecordedTarget,
+    Field(discriminator="kind"),
+]
+
+
+# --- planner ---------------------------------------------------------------------------------
+class BaselineSpec(_Model):
+    """Orbit / stand-off and pursuit guidance with an attitude and airspeed autopilot."""
+
+    mode: Literal["auto", "orbit", "pursuit"] = Field(
+        "auto", description="auto: orbit for a side-looking camera (|azimuth| >= 45 deg), "
+        "pursuit (fly over the target and turn back) otherwise.")
+    radius_m: float | None = Field(None, gt=0, le=5000, description="Orbit radius; None picks "
+                                   "the radius at which the camera axis meets the target.")
+    direction: Literal["auto", "left", "right"] = Field("auto", description="Orbit direction; "
+                                                        "auto turns toward the camera side.")
+    airspeed_mps: float = Field(20.0, gt=0, le=300)
+    altitude_m: float | None = Field(None, gt=0, le=10000, description="None: hold the start "
+                                     "altitude.")
+
+
+class PlannerSpec(_Model):
+    kind: Literal["baseline"] = "baseline"
+    replan_period_s: float = Field(1.0, gt=0, le=60, description="Planner call period T_s.")
+    baseline: BaselineSpec = BaselineSpec()
+
+
+class ObjectiveSpec(_Model):
+    method: Literal[1, 2] = Field(2, description="1: angle off the optical axis (eq. 20); "
+                                  "2: ground-point distance (eq. 26).")
+
+
+class SimSpec(_Model):
+    dt_s: float = Field(0.02, gt=0, le=0.5, description="Plant integration step.")
+
+
+class Scenario(_Model):
+    """A complete, validated run definition."""
+
+    name: str = Field(..., min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.\-]+$")
+    description: str = ""
+    duration_s: float = Field(100.0, gt=0, le=36000)
+    seed: int = Field(0, ge=0, le=2**32 - 1)
+    sim: SimSpec = SimSpec()
+    aircraft: AircraftSpec = AircraftSpec()
+    initial: InitialState = InitialState()
+    camera: CameraSpec = CameraSpec()
+    target: TargetSpec = Field(default_factory=lambda: StraightTarget(kind="straight"))
+    planner: PlannerSpec = PlannerSpec()
+    objective: ObjectiveSpec = ObjectiveSpec()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        if self.planner.replan_period_s < self.sim.dt_s:
+            raise ValueError("planner.replan_period_s must be at least sim.dt_s")
+        env = self.aircraft.envelope
+        if not env.altitude_min_m <= self.initial.altitude_m <= env.altitude_max_m:
+            raise ValueError("initial.altitude_m must lie within the envelope's altitude limits")
+        if not env.airspeed_min_mps <= self.initial.airspeed_mps <= env.airspeed_max_mps:
+            raise ValueError("initial.airspeed_mps must lie within the envelope's airspeed "
+                             "limits")
+        return self
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
+
+
+# --- loading ---------------------------------------------------------------------------------
+def builtin_names() -> list[str]:
+    """Names of the scenarios shipped with boresight."""
+    root = resources.files("boresight") / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def _builtin_text(name: str) -> str:
+    return (resources.files("boresight") / "scenarios" / f"{name}.yaml").read_text()
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``'a.b.c=value'`` -> (['a', 'b', 'c'], value), the value parsed as YAML."""
+    if "=" not in text:
+        raise ScenarioError(f"--set {text!r}: expected key.path=value")
+    key, _, raw = text.partition("=")
+    parts = [p.strip() for p in key.strip().split(".")]
+    if not all(parts):
+        raise ScenarioError(f"--set {text!r}: empty key in the path")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"--set {text!r}: value is not valid YAML ({exc.problem})") from None
+    return parts, value
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Apply ``key.path=value`` overrides to raw scenario data (before validation)."""
+    for text in overrides:
+        parts, value = parse_override(text)
+        node = data
+        for i, p in enumerate(parts[:-1]):
+            child = node.get(p)
+            if child is None:
+                child = node[p] = {}
+            if not isinstance(child, dict):
+                raise ScenarioError(f"--set {text!r}: {'.'.join(parts[:i + 1])} is not a "
+                                    f"section (it holds {child!r})")
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def _loc(err: dict[str, Any]) -> str:
+    # drop union discriminator tags (e.g. 'straight') from the location
+    parts = [str(p) for p in err["loc"]]
+    if len(parts) >= 2 and parts[0] == "target" and parts[1] in {
+            "straight", "sinusoid", "turn", "agile", "stop-and-go", "recorded"}:
+        parts.pop(1)
+    return ".".join(parts) or "(scenario)"
+
+
+def format_validation_error(exc: ValidationError) -> str:
+    """All problems of a pydantic error on one line: ``field: what is wrong (got X)``."""
+    items = []
+    for err in exc.errors():
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            msg = "unknown setting"
+        elif err["type"] == "union_tag_invalid":
+            msg = f"unknown kind {err['input']!r}; allowed: " + err["ctx"]["expected_tags"]
+        got = err.get("input")
+        show = err["type"] not in {"missing", "union_tag_invalid", "model_type",
+                                   "union_tag_not_found"} and not isinstance(got, dict)
+        items.append(f"{_loc(err)}: {msg}" + (f" (got {got!r})" if show else ""))
+    return "; ".join(items)
+
+
+def _read_raw(source: str) -> tuple[dict[str, Any], str, Path | None]:
+    if source in builtin_names():
+        text, label, base = _builtin_text(source), source, None
+    else:
+        path = Path(source)
+        if not path.exists():
+            raise ScenarioError(f"scenario {source!r}: no such file and no built-in of that "
+                                f"name (built-ins: {', '.join(builtin_names())})")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"scenario {source!r}: cannot read ({exc})") from None
+        label, base = str(path), path.resolve().parent
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ScenarioError(f"scenario {label!r}: not valid YAML{where}: "
+                            f"{getattr(exc, 'problem', exc)}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario {label!r}: expected a mapping of settings at the top "
+                            f"level, got {type(data).__name__}")
+    return data, label, base
+
+
+def load_scenario(source: str | None = None, overrides: list[str] | None = None) -> Scenario:
+    """Read a scenario from a YAML path or built-in name (None: the default), apply ``--set``
+    overrides and validate. Relative recorded-track paths are made absolute here."""
+    data, label, base = _read_raw(source or DEFAULT_SCENARIO)
+    data = apply_overrides(data, list(overrides or []))
+    data.setdefault("name", Path(label).stem if base else label)
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(f"scenario {label!r}: {format_validation_error(exc)}") from None
+    if isinstance(sc.target, RecordedTarget):
+        sc = _resolve_track(sc, base, label)
+    return sc
+
+
+def builtin_track_path(name: str) -> Path:
+    ref = resources.files("boresight") / "target" / "data" / f"{name}.csv"
+    return Path(str(ref))
+
+
+def _resolve_track(sc: Scenario, base: Path | None, label: str) -> Scenario:
+    from boresight.target import RecordedTrack, TrackFileError
+
+    raw = sc.target.path
+    if raw.startswith("builtin:"):
+        path = builtin_track_path(raw.removeprefix("builtin:"))
+    else:
+        path = Path(raw)
+        if not path.is_absolute() and base is not None:
+            path = base / path
+    try:
+        track = RecordedTrack.from_csv(path)
+    except TrackFileError as exc:
+        raise ScenarioError(f"scenario {label!r}: target.path: {exc}") from None
+    if track.duration < sc.duration_s:
+        raise ScenarioError(f"scenario {label!r}: target.path: the track lasts "
+                            f"{track.duration:.1f} s, shorter than duration_s = {sc.duration_s}")
+    if raw.startswith("builtin:"):
+        return sc
+    target = sc.target.model_copy(update={"path": str(path.resolve())})
+    return sc.model_copy(update={"target": target})
+
+
+def deg(x: float) -> float:
+    return math.radians(x)
