@@ -56,6 +56,7 @@ def fd_velocity(m: TargetMotion, t: float, h: float = 1e-6) -> np.ndarray:
 # ---------------------------------------------------------------- model -------------------
 
 
+@settings(database=None)
 @given(st.floats(-1e6, 1e6, allow_nan=False))
 def test_wrap_angle_range_and_equivalence(a: float) -> None:
     w = wrap_angle(a)
@@ -128,7 +129,7 @@ def test_state_matches_vectorized_states(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", list(MOTIONS))
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, database=None)
 @given(t=st.floats(-10.0, 130.0))
 def test_velocity_is_speed_times_heading(name: str, t: float) -> None:
     m = MOTIONS[name]
@@ -142,6 +143,7 @@ def test_velocity_is_speed_times_heading(name: str, t: float) -> None:
 # ---------------------------------------------------------------- analytic motions --------
 
 
+@settings(database=None)
 @given(n0=finite, e0=finite, v=st.floats(0, 50), psi=st.floats(-10, 10),
        t=st.floats(-100, 100))
 def test_straight_exact(n0: float, e0: float, v: float, psi: float, t: float) -> None:

@@ -281,7 +281,8 @@ def format_validation_error(exc: ValidationError) -> str:
         if err["type"] == "extra_forbidden":
             msg = "unknown setting"
         elif err["type"] == "union_tag_invalid":
-            msg = f"unknown kind {err['input']!r}; allowed: " + err["ctx"]["expected_tags"]
+            tag = err["ctx"].get("tag", err["input"])
+            msg = f"unknown kind {tag!r}; allowed: " + err["ctx"]["expected_tags"]
         got = err.get("input")
         show = err["type"] not in {"missing", "union_tag_invalid", "model_type",
                                    "union_tag_not_found"} and not isinstance(got, dict)

@@ -1,0 +1,183 @@
+"""Tracking objectives of Sun & Pack §III: Method 1 (eqs. 16-20) and Method 2 (eqs. 21-26).
+
+Every function is written once against :mod:`boresight._backend`, so the same definition scores
+a simulated run (numpy, batched) and builds the planner's cost (CasADi ``SX``).
+
+Two families:
+
+* **exact** forms, for scoring: the integrand of eq. 20,
+  ``0.5 (cos xi - cos(mu/2) + |cos xi - cos(mu/2)|)``, and Method 2's ``s * Phi2`` with Phi2
+  the squared ground-point distance of eq. 26 and ``s`` the eq. 11 indicator;
+* **smooth** forms, for the solver: a tanh visibility
+  ``sigma(cos xi) = 0.5 (1 + tanh((cos xi - cos(mu/2)) / tau))`` (``-> s`` as ``tau -> 0``),
+  a softplus-smoothed eq. 20 and a bounded Method-2 reward.
+
+Method 2 as printed is a distance to *minimise* gated by ``s``; minimising ``s * Phi2`` rewards
+leaving the view (``s = 0`` gives the smallest cost). The planner therefore maximises the
+bounded stage reward ``sigma * d0^2 / (Phi2 + d0^2)``: 1 when the target is in view and under
+the ground point, about 0.5 at ``|p_t - p_l| = d0``, 0 out of view, so maximising it means "in
+view and ground point close", and it never rewards losing the target.
+
+Shaping terms (a weight on ``cos xi`` everywhere, a range penalty and terminal terms) give the
+solver a gradient where the visibility reward is flat (findings, pitfall 1). They are explicit,
+named, weighted fields of :class:`ObjectiveWeights` and :func:`stage_reward` adds them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from boresight._backend import fabs, is_symbolic, sqrt, tanh
+from boresight.camera import optical_axis_ned
+
+__all__ = [
+    "ObjectiveWeights", "cos_xi_state", "slant_range", "visibility_exact", "visibility_smooth",
+    "range_gate_smooth", "method1_exact", "method1_smooth", "ground_point_sym",
+    "ground_distance_sq", "method2_exact", "method2_smooth", "stage_reward", "range_penalty",
+]
+
+
+# --- geometry from a state vector (numpy (12,)/(12, N) or SX 12x1) -------------------------
+def _axis(x: Any, elevation: float, azimuth: float) -> Any:
+    return optical_axis_ned(x[6], x[7], x[8], elevation, azimuth)
+
+
+def slant_range(x: Any, p_t: Any) -> Any:
+    """Distance aircraft-target [m]; ``p_t`` = (north, east, down) of the target."""
+    d0, d1, d2 = p_t[0] - x[0], p_t[1] - x[1], p_t[2] - x[2]
+    return sqrt(d0**2 + d1**2 + d2**2)
+
+
+def cos_xi_state(x: Any, p_t: Any, elevation: float, azimuth: float = 0.0) -> Any:
+    """``cos xi`` of eq. 15 (optical axis eq. 14 dotted with the line of sight eq. 10)."""
+    a = _axis(x, elevation, azimuth)
+    d0, d1, d2 = p_t[0] - x[0], p_t[1] - x[1], p_t[2] - x[2]
+    n = sqrt(d0**2 + d1**2 + d2**2 + 1e-9)
+    return (a[0] * d0 + a[1] * d1 + a[2] * d2) / n
+
+
+# --- visibility, eq. 11 -------------------------------------------------------------------
+def visibility_exact(cos_xi: Any, fov: float) -> Any:
+    """Eq. 11's indicator ``s`` (1.0 when ``xi <= mu/2``), numpy only."""
+    if is_symbolic(cos_xi):
+        raise TypeError("visibility_exact is a step function; use visibility_smooth in a solver")
+    import numpy as np
+
+    return (np.asarray(cos_xi) >= math.cos(fov / 2.0)).astype(float)
+
+
+def visibility_smooth(cos_xi: Any, fov: float, tau: Any) -> Any:
+    """``sigma = 0.5 (1 + tanh((cos xi - cos(mu/2)) / tau))``; tends to eq. 11 as tau -> 0."""
+    return 0.5 * (1.0 + tanh((cos_xi - math.cos(fov / 2.0)) / tau))
+
+
+def range_gate_smooth(rng: Any, max_range: float, width: float) -> Any:
+    """Smooth range limit ``0.5 (1 + tanh((R_max - range) / width))`` (1 inside the range)."""
+    if not math.isfinite(max_range):
+        return 1.0 + 0.0 * rng
+    return 0.5 * (1.0 + tanh((max_range - rng) / width))
+
+
+# --- Method 1, eqs. 16-20 -----------------------------------------------------------------
+def method1_exact(cos_xi: Any, fov: float) -> Any:
+    """Integrand of eq. 20: ``0.5 (cos xi - cos(mu/2) + |cos xi - cos(mu/2)|)``."""
+    dc = cos_xi - math.cos(fov / 2.0)
+    return 0.5 * (dc + fabs(dc))
+
+
+def method1_smooth(cos_xi: Any, fov: float, eps: Any) -> Any:
+    """Eq. 20 with ``|a|`` replaced by ``sqrt(a^2 + eps^2)`` (softplus-like; exact as eps -> 0)."""
+    dc = cos_xi - math.cos(fov / 2.0)
+    return 0.5 * (dc + sqrt(dc**2 + eps**2))
+
+
+# --- Method 2, eqs. 21-26 -----------------------------------------------------------------
+def ground_point_sym(x: Any, elevation: float, azimuth: float = 0.0,
+                     min_down: float = 0.05) -> tuple[Any, Any]:
+    """Ground point ``(p_ln, p_le)`` of eqs. 24-25, symbolic-capable.
+
+    Eqs. 24-25 with ``n_axis^i - p_u = a`` (the unit axis): ``p_l = p_u - a p_ud / a_d``. The
+    denominator is guarded, ``a_d -> max(a_d, min_down)`` (smoothly, via
+    ``0.5 (a_d + sqrt(a_d^2 + min_down^2))``), so the expression stays finite when the axis
+    nears or passes the horizon; there the point lies far away (large Phi2), which is the right
+    direction for the cost.
+    """
+    a = _axis(x, elevation, azimuth)
+    ad = 0.5 * (a[2] + sqrt(a[2] ** 2 + min_down**2))
+    t = -x[2] / ad
+    return x[0] + a[0] * t, x[1] + a[1] * t
+
+
+def ground_distance_sq(x: Any, p_t: Any, elevation: float, azimuth: float = 0.0,
+                       min_down: float = 0.05) -> Any:
+    """Phi2 of eq. 26: squared ground-plane distance from the target to the ground point."""
+    pln, ple = ground_point_sym(x, elevation, azimuth, min_down)
+    return (pln - p_t[0]) ** 2 + (ple - p_t[1]) ** 2
+
+
+def method2_exact(x: Any, p_t: Any, elevation: float, azimuth: float, fov: float) -> Any:
+    """Method 2's printed integrand ``s * Phi2`` (eq. 26 gated by eq. 11), numpy only."""
+    s = visibility_exact(cos_xi_state(x, p_t, elevation, azimuth), fov)
+    return s * ground_distance_sq(x, p_t, elevation, azimuth)
+
+
+def method2_smooth(x: Any, p_t: Any, elevation: float, azimuth: float, fov: float, tau: Any,
+                   d0: float) -> Any:
+    """Planner's Method-2 reward ``sigma * d0^2 / (Phi2 + d0^2)`` in [0, 1] (see module doc)."""
+    sig = visibility_smooth(cos_xi_state(x, p_t, elevation, azimuth), fov, tau)
+    return sig * d0**2 / (ground_distance_sq(x, p_t, elevation, azimuth) + d0**2)
+
+
+# --- the planner's stage reward -------------------------------------------------------------
+@dataclass(frozen=True)
+class ObjectiveWeights:
+    """Weights of the planner's reward (all per second of horizon unless marked terminal).
+
+    visibility : weight of ``sigma * range_gate`` (the smooth "time in view", eq. 6 with Phi=1).
+    centring : weight of the method term (Method 1: eq. 20 smoothed and normalised to [0, 1];
+        Method 2: ``sigma d0^2 / (Phi2 + d0^2)``), gated by the range gate.
+    cos_xi : shaping weight on ``cos xi`` everywhere (gradient out of view; pitfall 1).
+    range : weight of the range penalty ``softplus((range - range_soft) / range_soft)``.
+    terminal_cos_xi : weight on ``cos xi`` at the horizon end (terminal, not per second).
+    terminal_range : weight of the range penalty at the horizon end (terminal).
+    """
+
+    visibility: float = 1.0
+    centring: float = 0.1
+    cos_xi: float = 0.05
+    range: float = 1.0
+    terminal_cos_xi: float = 0.5
+    terminal_range: float = 1.0
+
+
+def range_penalty(rng: Any, range_soft: float) -> Any:
+    """Smooth hinge ``0.5 (z + sqrt(z^2 + 0.01))`` with ``z = (range - range_soft) / range_soft``:
+    about 0 inside ``range_soft`` and growing linearly beyond."""
+    z = (rng - range_soft) / range_soft
+    return 0.5 * (z + sqrt(z**2 + 0.01))
+
+
+def stage_reward(x: Any, p_t: Any, *, elevation: float, azimuth: float, fov: float,
+                 max_range: float, method: int, tau: Any, weights: ObjectiveWeights,
+                 d0: float = 30.0, range_width: float = 20.0, eps1: float = 0.01) -> Any:
+    """Smooth stage reward the planner maximises (per second), one definition for SX and numpy.
+
+    ``w_vis sigma g + w_c C g + w_cos cos xi - w_range range_penalty`` with ``g`` the smooth
+    range gate and ``C`` the method's centring term (see :class:`ObjectiveWeights`).
+    """
+    c = cos_xi_state(x, p_t, elevation, azimuth)
+    rng = slant_range(x, p_t)
+    sig = visibility_smooth(c, fov, tau)
+    gate = range_gate_smooth(rng, max_range, range_width)
+    if method == 1:
+        centre = method1_smooth(c, fov, eps1) / (1.0 - math.cos(fov / 2.0))
+    elif method == 2:
+        centre = sig * d0**2 / (ground_distance_sq(x, p_t, elevation, azimuth) + d0**2)
+    else:
+        raise ValueError(f"objective method must be 1 or 2, got {method!r}")
+    r_soft = 0.8 * max_range if math.isfinite(max_range) else 1e4
+    return (weights.visibility * sig * gate + weights.centring * centre * gate
+            + weights.cos_xi * c - weights.range * range_penalty(rng, r_soft))
+

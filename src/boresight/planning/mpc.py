@@ -1,0 +1,399 @@
+"""Receding-horizon (MPC) planner of Sun & Pack §III and §V.
+
+Decision variables are the paper's inputs, the non-gravitational body forces and moments
+``u = (fx, fy, fz, l, m, n)``, piecewise constant over ``N`` nodes of ``dt = T_hor / N``
+seconds (``dt`` is an NLP parameter, so a time-varying horizon, eq. 27, needs no rebuild).
+Multiple shooting: the node states are variables too and each node is integrated with
+``substeps`` steps of :func:`boresight.aircraft.rk4_step` on CasADi ``SX`` -- the plant's own
+code. The flight envelope is imposed at every sub-step (not only at nodes) with margins, so it
+holds on the plant's fine grid (findings, pitfalls 2-3). The target is predicted at constant
+speed and heading from the :class:`~boresight.target.TargetState` given to :meth:`plan` (§V).
+The stage reward is :func:`boresight.objectives.stage_reward` (sharp tanh visibility, a
+centring term and explicit shaping terms).
+
+Robustness: warm start from the shifted previous primal and dual solution; several initial
+guesses (autopilot rollouts at constant bank) when the target is out of view or at the first
+call; a wall-time cap; on failure the shifted previous plan, then the ``fallback`` planner --
+reported in :class:`~boresight.planning.base.SolverStats` with ``fallback=True``, never raised.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from boresight.aircraft import AircraftParams, Envelope, rk4_step
+from boresight.camera import Camera
+from boresight.objectives import ObjectiveWeights, cos_xi_state, stage_reward
+from boresight.planning.autopilot import Autopilot
+from boresight.planning.base import Plan, Planner, SolverStats
+from boresight.planning.horizon import FixedHorizon, HorizonPolicy
+from boresight.target import TargetState
+
+__all__ = ["MPCSettings", "MPCPlanner"]
+
+_X_SCALE = np.array([100.0, 100.0, 100.0, 20.0, 5.0, 5.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+_N_PATH = 10  # envelope rows per checked point
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Settings of :class:`MPCPlanner` (SI units, radians).
+
+    nodes, substeps : shooting nodes ``N`` and RK4 sub-steps per node (envelope checked at each).
+    method : objective method (1: eq. 20 centring, 2: ground-point distance, eq. 26).
+    weights : reward weights and shaping terms (:class:`~boresight.objectives.ObjectiveWeights`).
+    tau, tau_cold : tanh sharpness of the visibility for warm-started / cold (multi-start) solves.
+    d0 : Method-2 distance scale [m].
+    w_rates, w_du, w_vw : penalties on body rates, on input changes (scaled) and on v, w.
+    margin_angle, margin_airspeed, margin_altitude : tightening of the envelope limits.
+    moment_fraction : fraction of the envelope's moment bounds the planner may use.
+    multistart : "auto" (first call and target out of view), "always" or "never".
+    bank_guesses : constant-bank autopilot rollouts used as extra initial guesses [rad].
+    max_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy : IPOPT options.
+    max_solve_time_s : IPOPT wall-time cap per solve.
+    jit : compile the NLP functions with CasADi's JIT (gcc), slower build, faster solves.
+    min_shift_horizon_s : shortest remainder of the previous plan usable as a fallback.
+    """
+
+    nodes: int = 20
+    substeps: int = 4
+    method: int = 1
+    weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
+    tau: float = 0.02
+    tau_cold: float = 0.05
+    d0: float = 30.0
+    w_rates: float = 0.05
+    w_du: float = 0.02
+    w_vw: float = 0.01
+    margin_angle: float = math.radians(1.5)
+    margin_airspeed: float = 0.5
+    margin_altitude: float = 2.0
+    moment_fraction: float = 0.5
+    multistart: str = "auto"
+    bank_guesses: tuple[float, ...] = (0.0, math.radians(35.0), -math.radians(35.0))
+    max_iter: int = 60
+    tol: float = 1e-4
+    acceptable_tol: float = 1e-2
+    acceptable_iter: int = 3
+    hessian: str = "exact"
+    mu_strategy: str = "monotone"
+    max_solve_time_s: float = 0.15
+    jit: bool = False
+    min_shift_horizon_s: float = 2.0
+
+
+@dataclass
+class _Solution:
+    t0: float
+    dt: float
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+class MPCPlanner:
+    """Multiple-shooting NLP over body forces and moments, solved with IPOPT (see module doc)."""
+
+    name = "mpc"
+
+    def __init__(self, params: AircraftParams, envelope: Envelope, camera: Camera,
+                 settings: MPCSettings | None = None,
+                 horizon_policy: HorizonPolicy | None = None,
+                 fallback: Planner | None = None) -> None:
+        self.params, self.env, self.camera = params, envelope, camera
+        self.s = settings or MPCSettings()
+        self.horizon_policy = horizon_policy or FixedHorizon(20.0)
+        if fallback is None:
+            from boresight.planning.baselines import BaselinePlanner
+
+            fallback = BaselinePlanner(params, envelope, camera)
+        self.fallback = fallback
+        self.autopilot = Autopilot(params, envelope)
+        self._u_scale = np.array([max(envelope.fx_max, -envelope.fx_min), envelope.fy_max,
+                                  max(envelope.fz_max, -envelope.fz_min), envelope.l_max,
+                                  envelope.m_max, envelope.n_max])
+        self._build()
+        self.reset()
+
+    # --- NLP construction -----------------------------------------------------------------
+    def _path(self, x: Any) -> Any:
+        """Envelope rows of one state (bounds in ``self._lbp`` / ``self._ubp``)."""
+        u, v, w = x[3], x[4], x[5]
+        va2 = u**2 + v**2 + w**2
+        e, s = self.env, self.s
+        ta_max = math.tan(e.alpha_max - s.margin_angle)
+        ta_min = math.tan(e.alpha_min + s.margin_angle)
+        sb2 = math.sin(e.beta_max - s.margin_angle) ** 2
+        return ca.vertcat(va2, w - u * ta_max, w - u * ta_min, v**2 - sb2 * va2,
+                          x[6], x[7], x[9], x[10], x[11], -x[2])
+
+    def _path_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        e, s = self.env, self.s
+        ma = s.margin_angle
+        inf = np.inf
+        lb = [(e.airspeed_min + s.margin_airspeed) ** 2, -inf, 0.0, -inf,
+              -(e.roll_max - ma), -(e.pitch_max - ma), -(e.p_max - ma), -(e.q_max - ma),
+              -(e.r_max - ma), e.altitude_min + s.margin_altitude]
+        ub = [(e.airspeed_max - s.margin_airspeed) ** 2, 0.0, inf, 0.0,
+              e.roll_max - ma, e.pitch_max - ma, e.p_max - ma, e.q_max - ma, e.r_max - ma,
+              e.altitude_max - s.margin_altitude]
+        return np.array(lb), np.array(ub)
+
+    def _build(self) -> None:
+        s, cam = self.s, self.camera
+        N, M = s.nodes, s.substeps
+        xs, us = ca.DM(_X_SCALE), ca.DM(self._u_scale)
+        # parameters: x0 (12), target n, e, d, vn, ve (5), dt, tau, u_prev (6)
+        P = ca.SX.sym("p", 12 + 5 + 2 + 6)
+        x0, tg, dt, tau, u_prev = P[0:12], P[12:17], P[17], P[18], P[19:25]
+        Z = ca.SX.sym("z", 12, N)
+        V = ca.SX.sym("v", 6, N)
+        h = dt / M
+        g, lbg, ubg = [], [], []
+        lbp, ubp = self._path_bounds()
+        J = 0
+        x_prev = x0
+        w_rates = np.array([1.0, 1.0, 1.0])
+        for k in range(N):
+            uk = V[:, k] * us
+            xk = x_prev
+            for j in range(M):
+                xk = rk4_step(xk, uk, self.params, h)
+                tj = (k * M + j + 1) * h
+                p_t = ca.vertcat(tg[0] + tg[3] * tj, tg[1] + tg[4] * tj, tg[2])
+                if j < M - 1:
+                    g.append(self._path(xk))
+                    lbg.append(lbp)
+                    ubg.append(ubp)
+                    xe = xk
+                else:
+                    xe = Z[:, k] * xs
+                r = stage_reward(xe, p_t, elevation=cam.elevation, azimuth=cam.azimuth,
+                                 fov=cam.fov, max_range=cam.max_range, method=s.method,
+                                 tau=tau, weights=s.weights, d0=s.d0)
+                rates = xe[9:12]
+                J = J - h * r + h * s.w_rates * ca.sum1(w_rates * rates**2) \
+                    + h * s.w_vw * (xe[4] ** 2 + xe[5] ** 2)
+            g.append(Z[:, k] - xk / xs)           # shooting defect (scaled)
+            lbg.append(np.zeros(12))
+            ubg.append(np.zeros(12))
+            g.append(self._path(Z[:, k] * xs))
+            lbg.append(lbp)
+            ubg.append(ubp)
+            du = V[:, k] - (u_prev / us if k == 0 else V[:, k - 1])
+            J = J + s.w_du * ca.sumsqr(du)
+            x_prev = Z[:, k] * xs
+        xN = Z[:, N - 1] * xs
+        tN = N * dt
+        p_tN = ca.vertcat(tg[0] + tg[3] * tN, tg[1] + tg[4] * tN, tg[2])
+        wt = s.weights
+        from boresight.objectives import range_penalty, slant_range
+
+        r_soft = 0.8 * cam.max_range if math.isfinite(cam.max_range) else 1e4
+        J = J - wt.terminal_cos_xi * cos_xi_state(xN, p_tN, cam.elevation, cam.azimuth) \
+            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), r_soft)
+        # variable order per node: z_k (12), v_k (6)
+        w = ca.vertcat(*[ca.vertcat(Z[:, k], V[:, k]) for k in range(N)])
+        self._nw = w.numel()
+        self._g_block = 12 + _N_PATH * M
+        opts: dict[str, Any] = {
+            "print_time": False, "expand": True,
+            "ipopt.print_level": 0, "ipopt.sb": "yes",
+            "ipopt.max_iter": s.max_iter, "ipopt.tol": s.tol,
+            "ipopt.acceptable_tol": s.acceptable_tol,
+            "ipopt.acceptable_iter": s.acceptable_iter,
+            "ipopt.hessian_approximation": s.hessian,
+            "ipopt.mu_strategy": s.mu_strategy,
+            "ipopt.max_wall_time": s.max_solve_time_s,
+            "ipopt.linear_solver": "mumps",
+        }
+        if s.jit:
+            opts.update({"jit": True, "compiler": "shell",
+                         "jit_options": {"flags": ["-O1"], "verbose": False}})
+        nlp = {"x": w, "p": P, "f": J, "g": ca.vertcat(*g)}
+        warm = dict(opts)
+        warm.update({"ipopt.warm_start_init_point": "yes",
+                     "ipopt.warm_start_bound_push": 1e-6,
+                     "ipopt.warm_start_slack_bound_push": 1e-6,
+                     "ipopt.warm_start_mult_bound_push": 1e-6,
+                     "ipopt.mu_init": 1e-3})
+        self._solver_cold = ca.nlpsol("mpc_cold", "ipopt", nlp, opts)
+        self._solver_warm = ca.nlpsol("mpc_warm", "ipopt", nlp, warm)
+        self._lbg = np.concatenate(lbg)
+        self._ubg = np.concatenate(ubg)
+        lbv = np.tile(np.concatenate([np.full(12, -np.inf), self._ubv_u(-1)]), N)
+        ubv = np.tile(np.concatenate([np.full(12, np.inf), self._ubv_u(+1)]), N)
+        self._lbw, self._ubw = lbv, ubv
+
+    def _ubv_u(self, sign: int) -> np.ndarray:
+        e, f = self.env, self.s.moment_fraction
+        if sign > 0:
+            b = np.array([e.fx_max, e.fy_max, e.fz_max, f * e.l_max, f * e.m_max, f * e.n_max])
+        else:
+            b = np.array([e.fx_min, -e.fy_max, e.fz_min, -f * e.l_max, -f * e.m_max,
+                          -f * e.n_max])
+        return b / self._u_scale
+
+    # --- helpers ------------------------------------------------------------------------------
+    def reset(self) -> None:
+        self._prev: _Solution | None = None
+        self._prev_plan: Plan | None = None
+        self._u_last = np.zeros(6)
+        self.horizon_policy.reset()
+
+    def _unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        blk = w.reshape(self.s.nodes, 18)
+        return blk[:, :12] * _X_SCALE, blk[:, 12:] * self._u_scale
+
+    def _pack(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+        return np.hstack([X / _X_SCALE, U / self._u_scale]).ravel()
+
+    def _rollout(self, x0: np.ndarray, dt: float, roll: float, va: float,
+                 pitch: float) -> np.ndarray:
+        """Autopilot rollout at constant (roll, pitch, airspeed), node-averaged controls."""
+        N, M = self.s.nodes, self.s.substeps
+        h = dt / M
+        X, U = np.empty((N, 12)), np.empty((N, 6))
+        lo, hi = self._ubv_u(-1) * self._u_scale, self._ubv_u(1) * self._u_scale
+        x = x0.copy()
+        for k in range(N):
+            uk = np.clip(self.autopilot.control(x, roll, pitch, va), lo, hi)
+            for _ in range(M):
+                x = rk4_step(x, uk, self.params, h)
+            X[k], U[k] = x, uk
+        return self._pack(X, U)
+
+    def _shifted(self, t: float, dt: float, x0: np.ndarray) -> _Solution | None:
+        """Previous solution moved to the new node times (primal and dual)."""
+        pv = self._prev
+        if pv is None:
+            return None
+        N = self.s.nodes
+        tk_new = t + dt * np.arange(1, N + 1)                   # state node times
+        tk_old = pv.t0 + pv.dt * np.arange(1, N + 1)
+        tu_new = t + dt * np.arange(N)                           # control node times
+        tu_old = pv.t0 + pv.dt * np.arange(N)
+        X, U = self._unpack(pv.w)
+        Xn = np.stack([np.interp(tk_new, tk_old, X[:, i]) for i in range(12)], axis=1)
+        iu = np.clip(np.searchsorted(tu_old, tu_new + 1e-9, side="right") - 1, 0, N - 1)
+        Un = U[iu]
+        # tail beyond the old horizon: integrate with the held control
+        for k in range(N):
+            if tk_new[k] > tk_old[-1] + 1e-9:
+                x = Xn[k - 1].copy() if k > 0 else x0.copy()
+                for _ in range(self.s.substeps):
+                    x = rk4_step(x, Un[k], self.params, dt / self.s.substeps)
+                Xn[k] = x
+        lx = pv.lam_x.reshape(N, 18)[iu].ravel()
+        lg = pv.lam_g.reshape(N, self._g_block)[iu].ravel()
+        return _Solution(t, dt, self._pack(Xn, Un), lx, lg)
+
+    def _params(self, x0: np.ndarray, target: TargetState, t: float, dt: float,
+                tau: float) -> np.ndarray:
+        # target predicted at constant speed and heading from the estimate at target.t (§V)
+        vn = target.speed * math.cos(target.heading)
+        ve = target.speed * math.sin(target.heading)
+        lag = t - target.t
+        return np.concatenate([x0, [target.north + vn * lag, target.east + ve * lag,
+                                    target.down, vn, ve, dt, tau], self._u_last])
+
+    def _solve(self, solver: Any, w0: np.ndarray, p: np.ndarray, lam_x: np.ndarray | None,
+               lam_g: np.ndarray | None) -> dict[str, Any]:
+        args = dict(x0=w0, p=p, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg)
+        if lam_x is not None:
+            args.update(lam_x0=lam_x, lam_g0=lam_g)
+        r = solver(**args)
+        st = solver.stats()
+        g = np.asarray(r["g"]).ravel()
+        viol = float(np.max(np.maximum(self._lbg - g, 0) + np.maximum(g - self._ubg, 0)))
+        ok = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or (
+            viol < 1e-4 and st["return_status"] in ("Maximum_Iterations_Exceeded",
+                                                    "Maximum_WallTime_Exceeded"))
+        return {"w": np.asarray(r["x"]).ravel(), "f": float(r["f"]), "ok": ok, "viol": viol,
+                "lam_x": np.asarray(r["lam_x"]).ravel(), "lam_g": np.asarray(r["lam_g"]).ravel(),
+                "status": st["return_status"], "iter": int(st["iter_count"]), "stats": st}
+
+    # --- Planner protocol ---------------------------------------------------------------------
+    def plan(self, t: float, own_state: np.ndarray, target: TargetState) -> Plan:
+        t_start = time.perf_counter()
+        s = self.s
+        x0 = np.asarray(own_state, dtype=float)
+        seen = bool(self.camera.sees(x0[:3], x0[6:9], target.p_ned))
+        T = float(self.horizon_policy.update(t, np.array([target.north, target.east]), seen))
+        dt = T / s.nodes
+        if self._prev_plan is not None:
+            self._u_last = np.asarray(self._prev_plan.control(t - 1e-6, x0), dtype=float)
+        results: list[dict[str, Any]] = []
+        iters = 0
+        try:
+            warm = self._shifted(t, dt, x0)
+            if warm is not None:
+                r = self._solve(self._solver_warm, warm.w, self._params(x0, target, t, dt, s.tau),
+                                warm.lam_x, warm.lam_g)
+                iters += r["iter"]
+                results.append(r)
+            if s.multistart == "always" or (s.multistart == "auto" and (warm is None or not seen)):
+                va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
+                                   self.env.airspeed_max - 2))
+                p_cold = self._params(x0, target, t, dt, s.tau_cold)
+                for bank in s.bank_guesses:
+                    r = self._solve(self._solver_cold, self._rollout(x0, dt, bank, va, 0.0),
+                                    p_cold, None, None)
+                    iters += r["iter"]
+                    if r["ok"]:  # polish with the sharp visibility
+                        r2 = self._solve(self._solver_warm, r["w"],
+                                         self._params(x0, target, t, dt, s.tau),
+                                         r["lam_x"], r["lam_g"])
+                        iters += r2["iter"]
+                        if r2["ok"]:
+                            r = r2
+                    results.append(r)
+        except Exception as exc:  # noqa: BLE001 - a planner must never raise
+            results.append({"ok": False, "status": f"exception: {exc}", "iter": 0})
+        good = [r for r in results if r["ok"]]
+        if good:
+            best = min(good, key=lambda r: r["f"])
+            self._prev = _Solution(t, dt, best["w"], best["lam_x"], best["lam_g"])
+            X, U = self._unpack(best["w"])
+            plan = Plan(t0=t, horizon_s=T, node_dt=dt, controls=U,
+                        predicted_states=np.vstack([x0, X]),
+                        stats=SolverStats(time_s=time.perf_counter() - t_start,
+                                          iterations=iters, status=best["status"]),
+                        info={"objective": best["f"], "starts": float(len(results)),
+                              "seen": float(seen), "max_violation": best["viol"]})
+            self._prev_plan = plan
+            return plan
+        status = results[-1]["status"] if results else "no solve"
+        return self._fallback_plan(t, x0, target, t_start, iters, status, T)
+
+    def _fallback_plan(self, t: float, x0: np.ndarray, target: TargetState, t_start: float,
+                       iters: int, status: str, T: float) -> Plan:
+        pp = self._prev_plan
+        self._prev = None
+        if pp is not None and pp.controls is not None:
+            k0 = int(round((t - pp.t0) / pp.node_dt))
+            rest = pp.controls[k0:]
+            if len(rest) * pp.node_dt >= self.s.min_shift_horizon_s:
+                t0 = pp.t0 + k0 * pp.node_dt
+                self._prev_plan = None  # use the shifted plan once, then the fallback planner
+                return Plan(t0=t0, horizon_s=len(rest) * pp.node_dt, node_dt=pp.node_dt,
+                            controls=rest.copy(),
+                            predicted_states=(pp.predicted_states[k0:]
+                                              if pp.predicted_states is not None else None),
+                            stats=SolverStats(time_s=time.perf_counter() - t_start,
+                                              iterations=iters, status=f"shifted ({status})",
+                                              success=False, fallback=True),
+                            info={"fallback": 1.0})
+        fb = self.fallback.plan(t, x0, target)
+        return Plan(t0=fb.t0, horizon_s=fb.horizon_s, node_dt=fb.node_dt, controls=fb.controls,
+                    predicted_states=fb.predicted_states, feedback=fb.feedback,
+                    stats=SolverStats(time_s=time.perf_counter() - t_start, iterations=iters,
+                                      status=f"fallback {self.fallback.name} ({status})",
+                                      success=False, fallback=True),
+                    info={"fallback": 2.0})

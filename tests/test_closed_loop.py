@@ -1,0 +1,97 @@
+import math
+
+import numpy as np
+import pytest
+
+from boresight.aircraft import AircraftParams, Envelope
+from boresight.camera import Camera
+from boresight.metrics import compute_metrics
+from boresight.planning.autopilot import Autopilot
+from boresight.planning.baselines import BaselinePlanner, orbit_radius_for_camera
+from boresight.sim.build import build_setup
+from boresight.sim.closed_loop import Setup, initial_state, simulate
+from boresight.sim.scenario import load_scenario
+from boresight.target import Straight
+
+P, ENV = AircraftParams.aerosonde(), Envelope()
+
+
+def fly(x, cmd, seconds, dt=0.02):
+    from boresight.aircraft import rk4_step
+
+    ap = Autopilot(P, ENV)
+    xs = [x]
+    for _ in range(int(seconds / dt)):
+        x = rk4_step(x, ap.control(x, *cmd), P, dt)
+        xs.append(x)
+    return np.array(xs)
+
+
+def test_autopilot_holds_a_coordinated_banked_turn():
+    xs = fly(initial_state(0, 0, 120, 20, 0), (math.radians(30), 0.0, 20.0), 30)
+    x = xs[-1]
+    assert x[6] == pytest.approx(math.radians(30), abs=1e-3)
+    assert np.linalg.norm(x[3:6]) == pytest.approx(20.0, abs=0.05)
+    assert abs(x[4]) < 1e-3 and abs(x[5]) < 1e-3          # no sideslip, no alpha
+    psi_dot = np.gradient(np.unwrap(xs[-200:, 8]), 0.02)
+    assert np.mean(psi_dot) == pytest.approx(9.81 * math.tan(math.radians(30)) / 20, rel=2e-3)
+    assert -xs[:, 2].min() == pytest.approx(120, abs=1.0)    # altitude held in the turn
+    assert ENV.violations(xs.T) == {}
+
+
+def test_autopilot_clips_commands_to_envelope():
+    xs = fly(initial_state(0, 0, 120, 20, 0), (math.radians(80), 0.0, 60.0), 20)
+    assert np.max(np.abs(xs[:, 6])) <= ENV.roll_max
+    assert np.max(np.linalg.norm(xs[:, 3:6], axis=1)) <= ENV.airspeed_max
+
+
+def test_orbit_radius_points_camera_at_centre():
+    cam = Camera(elevation=math.radians(30), azimuth=math.radians(90))
+    R = orbit_radius_for_camera(cam, 120.0, 16.0, 9.81, +1, ENV.roll_max)
+    phi = math.atan(16.0**2 / (9.81 * R))
+    xi = cam.off_axis(np.array([0, 0, -120.0]), (phi, 0.0, 0.0), np.array([0.0, R, 0.0]))
+    assert xi < math.radians(2)
+
+
+def straight_setup(**cam):
+    camera = Camera(**{"elevation": math.radians(90), "fov": math.radians(60), **cam})
+    return Setup(name="t", params=P, envelope=ENV, camera=camera,
+                 target=Straight(0, 0, 5.0, 0.0),
+                 planner=BaselinePlanner(P, ENV, camera, altitude_hold=120.0),
+                 x0=initial_state(-150, -60, 120, 22, 0), duration=30.0)
+
+
+def test_short_closed_loop_run_records_consistent_time_series():
+    run = simulate(straight_setup())
+    n = len(run.t)
+    assert n == 1501 and run.x.shape == (n, 12) and run.u.shape == (n, 6)
+    assert len(run.replans) == 30
+    # the target truth in the run is the motion model
+    np.testing.assert_allclose(run.target[:, 0], 5.0 * run.t, atol=1e-9)
+    # visibility is exactly the camera's test on every row
+    cam = run.setup.camera
+    for k in range(0, n, 97):
+        assert run.visible[k] == cam.sees(run.x[k, :3], run.x[k, 6:9], run.target[k, :3])
+    m = compute_metrics(run)
+    assert m["fraction_in_view"] == pytest.approx(run.visible.mean())
+    assert m["replan"]["count"] == 30 and m["replan"]["failures"] == 0
+    assert m["envelope_ok"], m["envelope_violations"]
+    assert 0 < m["fraction_in_view"] < 1
+
+
+def test_side_looking_orbit_keeps_target_in_view():
+    run = simulate(straight_setup(elevation=math.radians(30), azimuth=math.radians(90)))
+    # after the first acquisition the stand-off orbit holds the target
+    first = np.argmax(run.visible)
+    assert run.visible[first:].mean() > 0.9
+    assert ENV.violations(run.x.T, run.u[:, :3].T, run.u[:, 3:].T) == {}
+
+
+@pytest.mark.parametrize("name", ["straight", "sine", "side-orbit", "agile", "recorded-car",
+                                  "stop-and-go"])
+def test_builtin_scenarios_fly_inside_the_envelope(name):
+    sc = load_scenario(name, ["duration_s=20"])
+    run = simulate(build_setup(sc))
+    m = compute_metrics(run)
+    assert m["envelope_ok"], m["envelope_violations"]
+    assert np.all(np.isfinite(run.x))

@@ -1,0 +1,112 @@
+import textwrap
+
+import pytest
+
+from boresight.sim.scenario import (
+    Scenario,
+    ScenarioError,
+    apply_overrides,
+    builtin_names,
+    load_scenario,
+)
+
+
+def write(tmp_path, text, name="s.yaml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return str(p)
+
+
+def test_every_builtin_validates_and_round_trips(tmp_path):
+    names = builtin_names()
+    assert "straight" in names
+    for name in names:
+        sc = load_scenario(name)
+        assert sc.name == name
+        again = load_scenario(write(tmp_path, sc.to_yaml(), f"{name}.yaml"))
+        assert again == sc
+
+
+def test_default_scenario_is_loaded_without_argument():
+    assert load_scenario(None).name == "straight"
+
+
+def test_overrides_apply_and_parse_yaml_values():
+    sc = load_scenario("straight", ["camera.elevation_deg=60", "target.kind=sinusoid",
+                                    "target.amplitude_m=40", "planner.baseline.mode=orbit"])
+    assert sc.camera.elevation_deg == 60.0
+    assert sc.target.kind == "sinusoid" and sc.target.amplitude_m == 40.0
+    assert sc.planner.baseline.mode == "orbit"
+
+
+def test_apply_overrides_creates_sections():
+    assert apply_overrides({}, ["a.b=3"]) == {"a": {"b": 3}}
+
+
+BAD = [
+    ("unknown top-level key", "name: x\nbogus: 1\n", "bogus: unknown setting"),
+    ("unknown nested key", "name: x\ncamera: {elevation: 90}\n", "camera.elevation:"),
+    ("wrong type", "name: x\nduration_s: long\n", "duration_s:"),
+    ("out of range", "name: x\ncamera: {fov_deg: 200}\n", "camera.fov_deg:"),
+    ("negative speed", "name: x\ntarget: {kind: straight, speed_mps: -1}\n",
+     "target.speed_mps:"),
+    ("unknown target kind", "name: x\ntarget: {kind: teleport}\n", "unknown kind 'teleport'"),
+    ("missing target kind", "name: x\ntarget: {speed_mps: 3}\n", "target:"),
+    ("bad planner mode", "name: x\nplanner: {baseline: {mode: spiral}}\n",
+     "planner.baseline.mode:"),
+    ("inconsistent envelope", "name: x\naircraft: {envelope: {airspeed_min_mps: 40}}\n",
+     "airspeed_min_mps must be below"),
+    ("start outside envelope", "name: x\ninitial: {altitude_m: 20}\n", "initial.altitude_m"),
+    ("replan faster than plant", "name: x\nplanner: {replan_period_s: 0.001}\n",
+     "replan_period_s"),
+    ("not a mapping", "- a\n- b\n", "expected a mapping"),
+    ("invalid yaml", "name: x\ncamera: {fov_deg: 60\n", "not valid YAML"),
+    ("bad name", "name: 'has space'\n", "name:"),
+    ("missing track file", "name: x\ntarget: {kind: recorded, path: nowhere.csv}\n",
+     "target.path"),
+    ("agile bounds", "name: x\ntarget: {kind: agile, speed_min_mps: 9, speed_max_mps: 3}\n",
+     "speed_min_mps must not exceed"),
+]
+
+
+@pytest.mark.parametrize("label,text,expect", BAD, ids=[b[0] for b in BAD])
+def test_bad_scenarios_give_one_line_naming_the_field(tmp_path, label, text, expect):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, text))
+    msg = str(info.value)
+    assert expect in msg
+    assert "\n" not in msg
+
+
+def test_missing_file_and_bad_override():
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario("does/not/exist.yaml")
+    with pytest.raises(ScenarioError, match="expected key.path=value"):
+        load_scenario("straight", ["camera.elevation_deg"])
+    with pytest.raises(ScenarioError, match="camera.elevation_deg is not a section"):
+        load_scenario("straight", ["camera.elevation_deg.x=3"])
+    with pytest.raises(ScenarioError, match="camera.fov_deg"):
+        load_scenario("straight", ["camera.fov_deg=0"])
+
+
+def test_recorded_track_path_relative_to_scenario(tmp_path):
+    (tmp_path / "tracks").mkdir()
+    rows = "\n".join(f"{t},{5.0 * t},0" for t in range(0, 61, 2))
+    (tmp_path / "tracks" / "car.csv").write_text("t,north,east\n" + rows + "\n")
+    sc = load_scenario(write(tmp_path, "name: rec\nduration_s: 60\n"
+                             "target: {kind: recorded, path: tracks/car.csv}\n"))
+    assert sc.target.path.endswith("car.csv")
+    with pytest.raises(ScenarioError, match="shorter than duration_s"):
+        load_scenario(write(tmp_path, "name: rec\nduration_s: 100\n"
+                            "target: {kind: recorded, path: tracks/car.csv}\n", "b.yaml"))
+    (tmp_path / "tracks" / "bad.csv").write_text("t,north\n0,1\n1,2\n")
+    with pytest.raises(ScenarioError, match="east"):
+        load_scenario(write(tmp_path, "name: rec\ntarget: {kind: recorded, path: "
+                            "tracks/bad.csv}\n", "c.yaml"))
+
+
+def test_schema_fields_are_documented_with_bounds():
+    schema = Scenario.model_json_schema()
+    cam = schema["$defs"]["CameraSpec"]["properties"]
+    assert cam["fov_deg"]["exclusiveMaximum"] == 180
+    assert "description" in cam["fov_deg"]
