@@ -80,3 +80,10 @@ def test_batched_rotations_match_single():
     assert R.shape == (3, 3, 7)
     for i in range(7):
         np.testing.assert_allclose(R[:, :, i], R_bv(*a[:, i]), atol=1e-15)
+
+
+def test_public_api_exports_resolve():
+    import boresight
+
+    for name in boresight.__all__:
+        assert getattr(boresight, name) is not None
