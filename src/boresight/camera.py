@@ -116,22 +116,48 @@ def ground_point_batch(p_uav_ned: np.ndarray, attitude: np.ndarray, elevation: f
 
 
 def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any,
-                      elevation: float, azimuth: float, focal_px: float, cx: float,
-                      cy: float) -> np.ndarray | None:
+                      elevation: Any, azimuth: Any, focal_px: float, cx: float,
+                      cy: float) -> Any:
     """Pinhole projection of the target into the image, ``(u, v)`` [px], or ``None`` when the
     target is behind the camera.
 
     The target is rotated into the camera frame with ``(R_bv R_gb R_cg)^T`` (eqs. 7-9); camera z
     is the optical axis, x points right in the image and y down, so
     ``u = cx + f x_c / z_c`` and ``v = cy + f y_c / z_c``.
+
+    The projection is written once with :mod:`boresight._backend` operations: when any input
+    is a CasADi symbol the result is the symbolic ``(u, v)`` column (no behind-camera test is
+    possible there; the estimators of §VI differentiate it). Numeric input returns a numpy
+    ``(2,)`` array, or ``None`` behind the camera (``z_c <= 1e-9``). A batch of targets
+    ``p_target_ned`` of shape ``(3, N)`` (and/or a batched pose) returns ``(2, N)`` with NaN
+    columns behind the camera.
     """
-    R_cv = np.asarray(R_bv(*(float(a) for a in attitude))) @ np.asarray(
-        R_gb(elevation, azimuth)) @ np.asarray(R_cg())
-    d = np.asarray(p_target_ned, dtype=float) - np.asarray(p_uav_ned, dtype=float)
-    pc = R_cv.T @ d
-    if pc[2] <= 1e-9:
-        return None
-    return np.array([cx + focal_px * pc[0] / pc[2], cy + focal_px * pc[1] / pc[2]])
+    from boresight._backend import is_symbolic  # local: this function is owned separately
+
+    symbolic = is_symbolic(p_uav_ned, p_target_ned, *[attitude[i] for i in range(3)])
+    if not symbolic:
+        p_uav_ned = np.asarray(p_uav_ned, dtype=float)
+        p_target_ned = np.asarray(p_target_ned, dtype=float)
+        attitude = [np.asarray(attitude[i], dtype=float) for i in range(3)]
+    R_b = R_bv(attitude[0], attitude[1], attitude[2])
+    R_g = R_gb(elevation, azimuth)
+    d = [p_target_ned[i] - p_uav_ned[i] for i in range(3)]
+    # d_g = R_gb^T R_bv^T d (transposes written out so numpy batches and CasADi both work)
+    d_b = [R_b[0, j] * d[0] + R_b[1, j] * d[1] + R_b[2, j] * d[2] for j in range(3)]
+    d_g = [R_g[0, j] * d_b[0] + R_g[1, j] * d_b[1] + R_g[2, j] * d_b[2] for j in range(3)]
+    R_c = R_cg()  # eq. 9, a constant permutation: camera (x, y, z) = gimbal (y, z, x)
+    x_c, y_c, z_c = (float(R_c[0, j]) * d_g[0] + float(R_c[1, j]) * d_g[1]
+                     + float(R_c[2, j]) * d_g[2] for j in range(3))
+    if symbolic:
+        return vector(cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c)
+    behind = z_c <= 1e-9
+    if np.ndim(behind) == 0:
+        if behind:
+            return None
+        return np.array([cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c], dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = np.stack([cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c])
+    return np.where(behind, np.nan, uv)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,282 @@
+"""Estimator interface and the shared Kalman-filter bookkeeping (Sun & Pack §VI).
+
+Data types (:class:`Pose`, :class:`Estimate`) live apart from the algorithms; the EKF and the
+UKF (:mod:`boresight.estimation.ekf`, :mod:`boresight.estimation.ukf`) override two small
+hooks of :class:`KalmanEstimator` (the prediction and the innovation statistics) and share
+everything else: time keeping, chi-square (NIS) gating with counters, heading wrapping and
+covariance conditioning.
+
+The state is the paper's target state ``x = (pn, pe, v, psi)`` [m, m, m/s, rad]; ``psi`` is an
+angle and is kept in ``(-pi, pi]``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.stats import chi2
+
+from boresight.target.model import wrap_angle
+from boresight.target.state import TargetState
+
+__all__ = [
+    "STATE_DIM", "MEAS_DIM", "HEADING", "Pose", "Estimate", "Estimator", "KalmanEstimator",
+    "residual_x", "state_add", "state_mean", "make_pd", "gate_threshold",
+]
+
+FloatArray = NDArray[np.float64]
+
+STATE_DIM = 4  #: (pn, pe, v, psi)
+MEAS_DIM = 2  #: pixel (u, v)
+HEADING = 3  #: index of the heading angle psi in the state
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Aircraft pose used by the measurement model.
+
+    Attributes
+    ----------
+    p_ned : numpy.ndarray
+        Aircraft position, NED [m], shape ``(3,)``.
+    attitude : numpy.ndarray
+        Roll, pitch, yaw ``(phi, theta, psi)`` [rad], shape ``(3,)``.
+    """
+
+    p_ned: FloatArray
+    attitude: FloatArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "p_ned", np.asarray(self.p_ned, dtype=float).reshape(3))
+        object.__setattr__(self, "attitude", np.asarray(self.attitude, dtype=float).reshape(3))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A target-state estimate at one instant.
+
+    Attributes
+    ----------
+    t : float
+        Time [s].
+    mean : numpy.ndarray
+        ``(pn, pe, v, psi)``, shape ``(4,)``, heading in ``(-pi, pi]``.
+    cov : numpy.ndarray
+        Covariance, shape ``(4, 4)``, symmetric positive (semi-)definite.
+    nis : float
+        Normalised innovation squared ``y^T S^-1 y`` of the last measurement, NaN when the
+        estimate did not come from an update with a measurement.
+    accepted : bool or None
+        ``True``/``False`` when a measurement was used/gated out, ``None`` without one.
+    """
+
+    t: float
+    mean: FloatArray
+    cov: FloatArray
+    nis: float = math.nan
+    accepted: bool | None = None
+
+    def __post_init__(self) -> None:
+        mean = np.array(self.mean, dtype=float).reshape(STATE_DIM)
+        cov = np.array(self.cov, dtype=float).reshape(STATE_DIM, STATE_DIM)
+        mean.flags.writeable = False
+        cov.flags.writeable = False
+        object.__setattr__(self, "mean", mean)
+        object.__setattr__(self, "cov", cov)
+        object.__setattr__(self, "t", float(self.t))
+        object.__setattr__(self, "nis", float(self.nis))
+
+    def to_target_state(self, down: float = 0.0) -> TargetState:
+        """The mean as a :class:`~boresight.target.state.TargetState` (what planners take)."""
+        pn, pe, v, psi = (float(c) for c in self.mean)
+        return TargetState(t=self.t, north=pn, east=pe, down=down, speed=v,
+                           heading=float(wrap_angle(psi)))
+
+
+@runtime_checkable
+class Estimator(Protocol):
+    """What the closed loop needs from a target estimator (DESIGN.md, Interfaces)."""
+
+    @property
+    def estimate(self) -> Estimate: ...
+
+    def predict(self, dt: float) -> Estimate: ...
+
+    def update(self, z: ArrayLike | None, pose: Pose | None) -> Estimate: ...
+
+    def reset(self, mean: ArrayLike, cov: ArrayLike, t: float = 0.0) -> Estimate: ...
+
+
+# --------------------------------------------------------------------------- state algebra
+def residual_x(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """State difference ``a - b`` with the heading component wrapped to ``(-pi, pi]``.
+
+    Works on ``(4,)`` or ``(..., 4)`` arrays (last axis is the state).
+    """
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    d[..., HEADING] = wrap_angle(d[..., HEADING])
+    return d
+
+
+def state_add(x: ArrayLike, dx: ArrayLike) -> FloatArray:
+    """``x + dx`` with the heading wrapped to ``(-pi, pi]``."""
+    y = np.asarray(x, dtype=float) + np.asarray(dx, dtype=float)
+    y[..., HEADING] = wrap_angle(y[..., HEADING])
+    return y
+
+
+def state_mean(sigmas: ArrayLike, weights: ArrayLike) -> FloatArray:
+    """Weighted mean of state sigma points, shape ``(2n+1, 4)`` -> ``(4,)``.
+
+    Position and speed are averaged linearly; the heading is the circular weighted mean
+    ``atan2(sum w sin psi, sum w cos psi)`` so that points straddling ``+-pi`` average to
+    ``pi`` rather than 0.
+    """
+    s = np.asarray(sigmas, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    m = w @ s
+    m[HEADING] = math.atan2(float(w @ np.sin(s[:, HEADING])), float(w @ np.cos(s[:, HEADING])))
+    return m
+
+
+def make_pd(P: ArrayLike, floor: float = 1e-12) -> FloatArray:
+    """Symmetrise ``P`` and, only if needed, lift eigenvalues below ``floor`` up to it."""
+    P = np.asarray(P, dtype=float)
+    P = 0.5 * (P + P.T)
+    try:
+        np.linalg.cholesky(P)
+        return P
+    except np.linalg.LinAlgError:
+        w, V = np.linalg.eigh(P)
+        return (V * np.maximum(w, floor)) @ V.T
+
+
+@functools.lru_cache(maxsize=64)
+def gate_threshold(probability: float | None, dof: int = MEAS_DIM) -> float:
+    """Chi-square NIS gate: ``chi2.ppf(probability, dof)``; ``inf`` (no gating) for None/1."""
+    if probability is None or probability >= 1.0:
+        return math.inf
+    if not 0.0 < probability < 1.0:
+        raise ValueError(f"gate probability must be in (0, 1], got {probability!r}")
+    return float(chi2.ppf(probability, dof))
+
+
+@dataclass
+class _Innovation:
+    """Predicted measurement statistics of one update."""
+
+    z_pred: FloatArray
+    S: FloatArray  # innovation covariance
+    Pxz: FloatArray  # state/measurement cross covariance
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class KalmanEstimator:
+    """Shared machinery of the EKF and UKF of §VI (not used directly).
+
+    Parameters
+    ----------
+    process : ProcessModel
+        Target motion with process noise (:mod:`boresight.estimation.models`).
+    measurement : PixelMeasurementModel
+        Pixel measurement model.
+    gate_probability : float or None, default 0.997
+        Probability mass of the chi-square (2 dof) NIS gate; a measurement with
+        ``NIS > chi2.ppf(gate_probability, 2)`` is rejected and counted in
+        :attr:`n_rejected`. ``None`` disables gating.
+    mean, cov, t : initial estimate (defaults: zeros, ``diag(100, 100, 25, pi^2)``, 0).
+
+    Attributes
+    ----------
+    n_accepted, n_rejected, n_invalid : int
+        Measurements used, gated out, and unusable (predicted behind the camera).
+    """
+
+    def __init__(self, process: Any, measurement: Any, *,
+                 gate_probability: float | None = 0.997, mean: ArrayLike | None = None,
+                 cov: ArrayLike | None = None, t: float = 0.0) -> None:
+        self.process = process
+        self.measurement = measurement
+        gate_threshold(gate_probability)  # validate now
+        self.gate_probability = gate_probability
+        self.reset(np.zeros(STATE_DIM) if mean is None else mean,
+                   np.diag([100.0, 100.0, 25.0, math.pi ** 2]) if cov is None else cov, t)
+
+    # -- interface ------------------------------------------------------------------------
+    @property
+    def gate(self) -> float:
+        """NIS threshold ``chi2.ppf(gate_probability, 2)`` (``inf`` without gating)."""
+        return gate_threshold(self.gate_probability)
+
+    @property
+    def estimate(self) -> Estimate:
+        """The current estimate."""
+        return self._est
+
+    def reset(self, mean: ArrayLike, cov: ArrayLike, t: float = 0.0) -> Estimate:
+        """Restart from ``(mean, cov)`` at time ``t`` and zero the counters."""
+        mean = state_add(np.asarray(mean, dtype=float).reshape(STATE_DIM), 0.0)
+        self._est = Estimate(t, mean, make_pd(cov))
+        self.n_accepted = self.n_rejected = self.n_invalid = 0
+        return self._est
+
+    def predict(self, dt: float) -> Estimate:
+        """Propagate the estimate over ``dt`` [s] with the process model (u = 0, §VI)."""
+        if dt < 0.0:
+            raise ValueError(f"dt must be >= 0, got {dt!r}")
+        e = self._est
+        if dt == 0.0:
+            self._est = Estimate(e.t, e.mean, e.cov)
+            return self._est
+        mean, cov = self._predict(np.array(e.mean), np.array(e.cov), float(dt))
+        self._est = Estimate(e.t + dt, state_add(mean, 0.0), make_pd(cov))
+        return self._est
+
+    def update(self, z: ArrayLike | None, pose: Pose | None) -> Estimate:
+        """Correct the estimate with pixel measurement ``z`` taken from ``pose``.
+
+        ``z = None`` (no detection) returns the prior unchanged with ``accepted = None``. A
+        measurement whose NIS exceeds the gate is rejected: the state is left unchanged,
+        ``accepted = False`` and :attr:`n_rejected` grows.
+        """
+        e = self._est
+        if z is None:
+            self._est = Estimate(e.t, e.mean, e.cov)
+            return self._est
+        if pose is None:
+            raise ValueError("a measurement needs the pose it was taken from")
+        z = np.asarray(z, dtype=float).reshape(MEAS_DIM)
+        mean, cov = np.array(e.mean), np.array(e.cov)
+        inn = self._innovation(mean, cov, pose)
+        if inn is None or not np.all(np.isfinite(inn.S)):
+            self.n_invalid += 1
+            self._est = Estimate(e.t, e.mean, e.cov, math.nan, False)
+            return self._est
+        y = z - inn.z_pred
+        nis = float(y @ np.linalg.solve(inn.S, y))
+        if not nis <= self.gate:
+            self.n_rejected += 1
+            self._est = Estimate(e.t, e.mean, e.cov, nis, False)
+            return self._est
+        K = np.linalg.solve(inn.S.T, inn.Pxz.T).T  # K = Pxz S^-1
+        mean = state_add(mean, K @ y)
+        cov = make_pd(self._posterior_cov(cov, K, inn))
+        self.n_accepted += 1
+        self._est = Estimate(e.t, mean, cov, nis, True)
+        return self._est
+
+    # -- hooks ----------------------------------------------------------------------------
+    def _predict(self, mean: FloatArray, cov: FloatArray, dt: float
+                 ) -> tuple[FloatArray, FloatArray]:
+        raise NotImplementedError
+
+    def _innovation(self, mean: FloatArray, cov: FloatArray, pose: Pose) -> _Innovation | None:
+        raise NotImplementedError
+
+    def _posterior_cov(self, cov: FloatArray, K: FloatArray, inn: _Innovation) -> FloatArray:
+        return cov - K @ inn.S @ K.T

@@ -1,0 +1,333 @@
+"""Process, measurement and detection models of the target estimator (Sun & Pack §VI).
+
+* Process: the paper's target model (:func:`boresight.target.model.target_derivative`) with
+  the unknown inputs set to zero, ``u1 = u2 = 0`` (§VI), and treated as white noise of
+  intensities ``q_accel`` (on ``u1``, the acceleration) and ``q_turn`` (on ``u2``, the turn
+  rate) for the covariance.
+* Measurement: the pinhole pixel coordinates of the target on the plane ``p_d = down`` seen
+  from the aircraft pose (:func:`boresight.camera.project_to_pixels`, eqs. 7-9), with
+  ``sigma_px`` pixel noise. Written once for numpy and CasADi.
+* Detection: what a camera and detector actually deliver: nothing out of view (eq. 11 cone and
+  range), misses, clutter and a noisy pose.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from boresight._backend import is_symbolic, split, vector
+from boresight.camera import Camera, project_to_pixels
+from boresight.estimation.base import HEADING, MEAS_DIM, STATE_DIM, FloatArray, Pose
+from boresight.frames import R_bv, R_cg, R_gb
+from boresight.target.model import target_derivative, wrap_angle
+
+__all__ = [
+    "propagate", "ProcessModel", "PixelMeasurementModel", "Detection", "DetectionModel",
+    "simulate_target",
+]
+
+
+# --------------------------------------------------------------------------- process model
+def propagate(x: Any, dt: float, u: Any = (0.0, 0.0)) -> Any:
+    """One RK4 step of the §VI target model :func:`target_derivative` over ``dt`` [s].
+
+    With ``u = 0`` (the filter's assumption) speed and heading are constant, all four RK4
+    stages coincide and the step is the exact straight-line solution
+    ``pn += v cos(psi) dt, pe += v sin(psi) dt``. Numpy ``(4,)``/``(4, N)`` or CasADi input.
+    """
+    u = vector(*u) if isinstance(u, tuple | list) else u
+    k1 = target_derivative(x, u)
+    k2 = target_derivative(x + 0.5 * dt * k1, u)
+    k3 = target_derivative(x + 0.5 * dt * k2, u)
+    k4 = target_derivative(x + dt * k3, u)
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@functools.lru_cache(maxsize=1)
+def _casadi_process():
+    import casadi as ca
+
+    x = ca.SX.sym("x", STATE_DIM)
+    dt = ca.SX.sym("dt")
+    fx = propagate(x, dt)
+    return ca.Function("F", [x, dt], [ca.jacobian(fx, x)])
+
+
+@dataclass(frozen=True)
+class ProcessModel:
+    """Discrete target motion with process noise (paper §VI target model).
+
+    Parameters
+    ----------
+    q_accel : float, default 0.5
+        Power spectral density of the white acceleration ``u1`` [m^2/s^3].
+    q_turn : float, default 0.01
+        Power spectral density of the white turn rate ``u2`` [rad^2/s^3].
+
+    Notes
+    -----
+    Linearised about the ``u = 0`` motion, ``dx = A dx + G w`` with ``G = [0; I2]`` and
+    ``A = [[0, B], [0, 0]]``, ``B = [[cos psi, -v sin psi], [sin psi, v cos psi]]``. ``A`` is
+    nilpotent (``A^2 = 0``), so ``e^{A t} = I + A t`` and the Van Loan integral
+    ``Q = int_0^dt e^{A s} G Qc G^T e^{A^T s} ds`` has the closed form
+
+    ``Q = [[dt^3/3 B Qc B^T, dt^2/2 B Qc], [dt^2/2 Qc B^T, dt Qc]]``, ``Qc = diag(q_accel,
+    q_turn)``,
+
+    exact for the linearisation (evaluated at the state at the start of the step).
+    """
+
+    q_accel: float = 0.5
+    q_turn: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.q_accel < 0.0 or self.q_turn < 0.0:
+            raise ValueError("process noise intensities must be >= 0")
+
+    def f(self, x: Any, dt: float) -> Any:
+        """Mean propagation ``x(t + dt)`` with ``u = 0`` (see :func:`propagate`)."""
+        return propagate(x, dt)
+
+    def F(self, x: ArrayLike, dt: float) -> FloatArray:
+        """Analytic Jacobian ``df/dx`` of :meth:`f`, shape ``(4, 4)``."""
+        _, _, v, psi = (float(c) for c in x)
+        c, s = math.cos(psi), math.sin(psi)
+        return np.array([[1.0, 0.0, c * dt, -v * s * dt],
+                         [0.0, 1.0, s * dt, v * c * dt],
+                         [0.0, 0.0, 1.0, 0.0],
+                         [0.0, 0.0, 0.0, 1.0]])
+
+    def F_casadi(self, x: ArrayLike, dt: float) -> FloatArray:
+        """``df/dx`` by CasADi automatic differentiation of the same :func:`propagate`."""
+        return np.array(_casadi_process()(np.asarray(x, float), float(dt)), dtype=float)
+
+    def Qc(self) -> FloatArray:
+        """Continuous noise intensity ``diag(q_accel, q_turn)`` on ``(u1, u2)``."""
+        return np.diag([self.q_accel, self.q_turn])
+
+    def Q(self, x: ArrayLike, dt: float) -> FloatArray:
+        """Discrete process-noise covariance over ``dt`` (closed-form Van Loan, see Notes)."""
+        _, _, v, psi = (float(c) for c in x)
+        c, s = math.cos(psi), math.sin(psi)
+        B = np.array([[c, -v * s], [s, v * c]])
+        Qc = self.Qc()
+        top = dt ** 3 / 3.0 * B @ Qc @ B.T
+        off = dt ** 2 / 2.0 * B @ Qc
+        Q = np.block([[top, off], [off.T, dt * Qc]])
+        return 0.5 * (Q + Q.T)
+
+
+def simulate_target(x0: ArrayLike, dt: float, n_steps: int, process: ProcessModel,
+                    rng: np.random.Generator, substeps: int = 10) -> FloatArray:
+    """Truth trajectory of the §VI target model driven by the process noise of ``process``.
+
+    On each substep ``h = dt / substeps`` the inputs are held at ``u1 ~ N(0, q_accel / h)``,
+    ``u2 ~ N(0, q_turn / h)`` (discretised white noise) and :func:`target_derivative` is
+    integrated with RK4, so the filter's noise model matches the truth to first order.
+
+    Parameters
+    ----------
+    x0 : array_like, shape (4,) or (M, 4)
+        Initial state(s); M independent targets are simulated at once.
+
+    Returns
+    -------
+    numpy.ndarray
+        States at ``0, dt, ..., n_steps dt``: shape ``(n_steps + 1, 4)`` or
+        ``(n_steps + 1, M, 4)``, heading wrapped.
+    """
+    h = dt / substeps
+    x = np.array(x0, dtype=float)
+    single = x.ndim == 1
+    x = np.atleast_2d(x).T  # (4, M)
+    sd = np.sqrt([[process.q_accel / h], [process.q_turn / h]])
+    out = [x.T.copy()]
+    for _ in range(n_steps):
+        for _ in range(substeps):
+            x = propagate(x, h, sd * rng.standard_normal(sd.shape[:1] + x.shape[1:]))
+        x[HEADING] = wrap_angle(x[HEADING])
+        out.append(x.T.copy())
+    X = np.array(out)
+    return X[:, 0, :] if single else X
+
+
+# ----------------------------------------------------------------------- measurement model
+@functools.lru_cache(maxsize=32)
+def _casadi_measurement(elevation: float, azimuth: float, focal_px: float, cx: float,
+                        cy: float, down: float):
+    import casadi as ca
+
+    x = ca.SX.sym("x", STATE_DIM)
+    p = ca.SX.sym("p_ned", 3)
+    att = ca.SX.sym("att", 3)
+    uv = project_to_pixels(p, [att[0], att[1], att[2]], ca.vertcat(x[0], x[1], down),
+                           elevation, azimuth, focal_px, cx, cy)
+    pose = ca.vertcat(p, att)
+    return ca.Function("h", [x, p, att], [uv, ca.jacobian(uv, x), ca.jacobian(uv, pose)])
+
+
+@dataclass(frozen=True)
+class PixelMeasurementModel:
+    """Pixel coordinates of the target in the strapdown camera (eqs. 7-9, §VI).
+
+    Parameters
+    ----------
+    camera : Camera
+        Mount angles and intrinsics.
+    sigma_px : float, default 2.0
+        Standard deviation of the pixel noise [px], per axis.
+    down : float, default 0.0
+        Down coordinate of the target plane [m] (0 is the ground).
+    sigma_pos_m, sigma_att_rad : float, default 0.0
+        Pose uncertainty the filter should account for: when non-zero, ``R`` gains the
+        linearised term ``J_pose diag(sigma_pos^2 I3, sigma_att^2 I3) J_pose^T``.
+    """
+
+    camera: Camera
+    sigma_px: float = 2.0
+    down: float = 0.0
+    sigma_pos_m: float = 0.0
+    sigma_att_rad: float = 0.0
+
+    @property
+    def _cam_args(self) -> tuple[float, ...]:
+        c = self.camera
+        cx, cy = c.principal_point
+        return (float(c.elevation), float(c.azimuth), float(c.focal_px), float(cx), float(cy),
+                float(self.down))
+
+    def pixels(self, x: Any, p_uav_ned: Any, attitude: Any) -> Any:
+        """``h(x)``: pixel ``(u, v)`` of the target state ``x`` (only pn, pe enter).
+
+        Backend-generic (any of ``x``, ``p_uav_ned``, ``attitude`` may be CasADi symbols).
+        Numpy: ``(4,)`` -> ``(2,)`` or ``None`` behind the camera; ``(4, N)`` -> ``(2, N)``
+        with NaN behind it.
+        """
+        pn, pe, _, _ = split(x, 4)
+        if is_symbolic(pn, pe):
+            p_t = vector(pn, pe, self.down)
+        else:
+            p_t = np.stack(np.broadcast_arrays(pn, pe, np.full(np.shape(pn), self.down)))
+        el, az, f, cx, cy, _ = self._cam_args
+        return project_to_pixels(p_uav_ned, attitude, p_t, el, az, f, cx, cy)
+
+    def h(self, x: Any, pose: Pose) -> Any:
+        """:meth:`pixels` at a :class:`Pose`."""
+        return self.pixels(x, pose.p_ned, pose.attitude)
+
+    def H(self, x: ArrayLike, pose: Pose) -> FloatArray:
+        """Analytic Jacobian ``dh/dx``, shape ``(2, 4)``: ``d(u,v)/dp_c R_cv^T[:, :2]``."""
+        R_cv = (np.asarray(R_bv(*pose.attitude)) @ np.asarray(
+            R_gb(self.camera.elevation, self.camera.azimuth)) @ np.asarray(R_cg()))
+        x = np.asarray(x, dtype=float)
+        d = np.array([x[0], x[1], self.down]) - pose.p_ned
+        xc, yc, zc = R_cv.T @ d
+        f = self.camera.focal_px
+        J_pc = f / zc * np.array([[1.0, 0.0, -xc / zc], [0.0, 1.0, -yc / zc]])
+        H = np.zeros((MEAS_DIM, STATE_DIM))
+        H[:, :2] = J_pc @ R_cv.T[:, :2]
+        return H
+
+    def H_casadi(self, x: ArrayLike, pose: Pose) -> FloatArray:
+        """``dh/dx`` by CasADi automatic differentiation of the same projection."""
+        fn = _casadi_measurement(*self._cam_args)
+        return np.array(fn(np.asarray(x, float), pose.p_ned, pose.attitude)[1], dtype=float)
+
+    def R(self, x: ArrayLike, pose: Pose) -> FloatArray:
+        """Measurement noise covariance ``(2, 2)``; pose uncertainty folded in if set."""
+        R = self.sigma_px ** 2 * np.eye(MEAS_DIM)
+        if self.sigma_pos_m > 0.0 or self.sigma_att_rad > 0.0:
+            fn = _casadi_measurement(*self._cam_args)
+            J = np.array(fn(np.asarray(x, float), pose.p_ned, pose.attitude)[2], dtype=float)
+            S_pose = np.diag([self.sigma_pos_m ** 2] * 3 + [self.sigma_att_rad ** 2] * 3)
+            R = R + J @ S_pose @ J.T
+        return R
+
+    def back_project(self, z: ArrayLike, pose: Pose) -> FloatArray | None:
+        """Ground point ``(pn, pe)`` on the plane ``down`` seen at pixel ``z`` (for starting a
+        filter on the first detection); ``None`` if the ray does not hit the plane ahead."""
+        c = self.camera
+        cx, cy = c.principal_point
+        ray_c = np.array([(z[0] - cx) / c.focal_px, (z[1] - cy) / c.focal_px, 1.0])
+        R_cv = (np.asarray(R_bv(*pose.attitude)) @ np.asarray(R_gb(c.elevation, c.azimuth))
+                @ np.asarray(R_cg()))
+        ray = R_cv @ ray_c
+        dz = self.down - pose.p_ned[2]
+        if ray[2] * dz <= 1e-12:
+            return None
+        s = dz / ray[2]
+        return pose.p_ned[:2] + s * ray[:2]
+
+
+# ------------------------------------------------------------------------- detection model
+@dataclass(frozen=True)
+class Detection:
+    """One camera frame's output.
+
+    Attributes
+    ----------
+    z : numpy.ndarray or None
+        Reported pixel ``(u, v)``, or ``None`` (nothing detected).
+    pose : Pose
+        The pose the filter should use (the true pose corrupted by pose noise).
+    kind : {"target", "clutter", "missed", "not_in_view"}
+        What really happened (for statistics; a filter must not look at it).
+    """
+
+    z: FloatArray | None
+    pose: Pose
+    kind: Literal["target", "clutter", "missed", "not_in_view"]
+
+
+@dataclass(frozen=True)
+class DetectionModel:
+    """Detector on the strapdown camera.
+
+    A detection exists only while the target is in view (eq. 11 cone **and** the camera's
+    maximum range, :meth:`Camera.sees`). In view, with probability ``p_miss`` nothing is
+    reported; otherwise with probability ``p_clutter`` the report is a uniformly random pixel
+    of the image (an outlier); otherwise it is the true projection plus ``N(0, sigma_px^2)``
+    per axis. The reported pose is the true one plus ``N(0, sigma_pos_m^2)`` per position axis
+    and ``N(0, sigma_att_rad^2)`` per Euler angle.
+
+    Every call draws the same amount of randomness from the given generator, so runs that
+    differ only in visibility stay aligned.
+    """
+
+    camera: Camera
+    sigma_px: float = 2.0
+    p_miss: float = 0.0
+    p_clutter: float = 0.0
+    sigma_pos_m: float = 0.0
+    sigma_att_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("p_miss", "p_clutter"):
+            p = getattr(self, name)
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {p!r}")
+
+    def detect(self, p_uav_ned: ArrayLike, attitude: ArrayLike, p_target_ned: ArrayLike,
+               rng: np.random.Generator) -> Detection:
+        """Simulate one frame from the true aircraft pose and true target position."""
+        p_uav = np.asarray(p_uav_ned, dtype=float)
+        att = np.asarray(attitude, dtype=float)
+        draws = rng.random(2)
+        clutter_uv = rng.random(2) * [self.camera.width_px, self.camera.height_px]
+        pixel_noise = self.sigma_px * rng.standard_normal(2)
+        pose = Pose(p_uav + self.sigma_pos_m * rng.standard_normal(3),
+                    att + self.sigma_att_rad * rng.standard_normal(3))
+        uv = self.camera.pixels(p_uav, att, p_target_ned)
+        if uv is None:
+            return Detection(None, pose, "not_in_view")
+        if draws[0] < self.p_miss:
+            return Detection(None, pose, "missed")
+        if draws[1] < self.p_clutter:
+            return Detection(clutter_uv, pose, "clutter")
+        return Detection(uv + pixel_noise, pose, "target")

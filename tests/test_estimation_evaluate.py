@@ -1,0 +1,54 @@
+"""Table 1 error statistics and NEES bounds (paper §VI)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from boresight.estimation import average_nees_bounds, estimation_errors, nees
+from boresight.target.state import TargetTrack
+
+
+def test_table1_columns_absolute_errors_and_heading_wrap():
+    truth = np.array([[0.0, 0.0, 5.0, math.radians(179.0)],
+                      [10.0, 0.0, 5.0, math.radians(-179.0)],
+                      [20.0, 0.0, 5.0, 0.0]])
+    means = np.array([[1.0, -2.0, 6.0, math.radians(-179.0)],   # heading error 2 deg
+                      [7.0, 2.0, 5.0, math.radians(179.0)],     # heading error 2 deg
+                      [20.0, 0.0, 1.0, math.radians(4.0)]])
+    r = estimation_errors(truth, means)
+    assert r["north_error_m"] == pytest.approx({"mean": 4 / 3, "std": np.std([1, 3, 0])})
+    assert r["east_error_m"]["mean"] == pytest.approx(4 / 3)
+    assert r["speed_error_mps"] == pytest.approx({"mean": 5 / 3, "std": np.std([1, 0, 4])})
+    assert r["heading_error_deg"] == pytest.approx({"mean": 8 / 3, "std": np.std([2, 2, 4])})
+    assert math.isnan(r["nees_mean"]) and r["n"] == 3
+    track = TargetTrack(t=[0, 1, 2], north=truth[:, 0], east=truth[:, 1], down=[0, 0, 0],
+                        speed=truth[:, 2], heading=truth[:, 3])
+    assert estimation_errors(track, means)["heading_error_deg"]["mean"] == pytest.approx(8 / 3)
+
+
+def test_nees_and_missing_estimates():
+    truth = np.zeros((3, 4))
+    means = np.array([[1.0, 2.0, 0.0, 0.0], [np.nan] * 4, [0.0, 0.0, 3.0, 2 * math.pi + 0.5]])
+    covs = np.array([np.eye(4), np.eye(4), np.diag([1.0, 1.0, 9.0, 0.25])])
+    n = nees(truth, means, covs)
+    assert n[0] == pytest.approx(5.0) and math.isnan(n[1]) and n[2] == pytest.approx(2.0)
+    r = estimation_errors(truth, means, covs)
+    assert r["n"] == 2 and r["nees_mean"] == pytest.approx(3.5)
+    with pytest.raises(ValueError):
+        estimation_errors(np.zeros((3, 3)), means)
+
+
+def test_average_nees_bounds_have_the_stated_coverage():
+    lo, hi = average_nees_bounds(20)
+    assert (lo, hi) == pytest.approx((chi2.ppf(0.025, 80) / 20, chi2.ppf(0.975, 80) / 20))
+    assert lo == pytest.approx(2.8577, abs=1e-3) and hi == pytest.approx(5.3314, abs=1e-3)
+    rng = np.random.default_rng(0)
+    anees = rng.chisquare(4, size=(20000, 20)).mean(axis=1)
+    coverage = np.mean((anees >= lo) & (anees <= hi))
+    assert coverage == pytest.approx(0.95, abs=0.006)
+    assert average_nees_bounds(1, dof=2, probability=0.5)[0] == pytest.approx(
+        chi2.ppf(0.25, 2))
+    with pytest.raises(ValueError):
+        average_nees_bounds(0)

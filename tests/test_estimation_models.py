@@ -1,0 +1,201 @@
+"""Process, measurement and detection models of boresight.estimation (paper §VI)."""
+
+import casadi as ca
+import numpy as np
+import pytest
+import scipy.linalg
+
+from boresight.camera import Camera, project_to_pixels
+from boresight.estimation import (
+    DetectionModel,
+    PixelMeasurementModel,
+    Pose,
+    ProcessModel,
+    propagate,
+    simulate_target,
+)
+
+CAM = Camera(elevation=np.deg2rad(70), azimuth=0.2, fov=np.deg2rad(60))
+
+
+def random_view(rng, cam=CAM):
+    """A pose and a ground target in view of ``cam``."""
+    while True:
+        p_u = np.r_[rng.uniform(-100, 100, 2), rng.uniform(-300, -80)]
+        att = np.r_[rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)]
+        gp = cam.ground_point(p_u, att)
+        if gp is None:
+            continue
+        tgt = gp + np.r_[rng.normal(0, 20, 2), 0.0]
+        if cam.sees(p_u, att, tgt):
+            return Pose(p_u, att), tgt
+
+
+def fd_jacobian(fun, x, eps=1e-6):
+    x = np.asarray(x, float)
+    cols = []
+    for i in range(x.size):
+        dx = np.zeros_like(x)
+        dx[i] = eps
+        cols.append((np.asarray(fun(x + dx)) - np.asarray(fun(x - dx))) / (2 * eps))
+    return np.column_stack(cols)
+
+
+# ----------------------------------------------------------------------------------- process
+def test_propagate_is_exact_straight_line_and_symbolic_equals_numeric():
+    x = np.array([3.0, -4.0, 7.0, 2.5])
+    dt = 0.7
+    np.testing.assert_allclose(
+        propagate(x, dt), [3 + 7 * np.cos(2.5) * dt, -4 + 7 * np.sin(2.5) * dt, 7.0, 2.5],
+        atol=1e-12)
+    xs = ca.SX.sym("x", 4)
+    f = ca.Function("f", [xs], [propagate(xs, dt)])
+    np.testing.assert_allclose(np.array(f(x)).ravel(), propagate(x, dt), atol=1e-12)
+    batch = np.column_stack([x, x + 1])
+    np.testing.assert_allclose(propagate(batch, dt)[:, 1], propagate(x + 1, dt), atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["F", "F_casadi"])
+def test_process_jacobian_matches_finite_differences(method):
+    proc = ProcessModel()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        x = np.r_[rng.normal(0, 50, 2), rng.uniform(0, 20), rng.uniform(-np.pi, np.pi)]
+        dt = rng.uniform(0.01, 2.0)
+        J = getattr(proc, method)(x, dt)
+        np.testing.assert_allclose(J, fd_jacobian(lambda y, dt=dt: proc.f(y, dt), x),
+                                   atol=1e-7)
+
+
+def test_Q_equals_numerical_van_loan():
+    proc = ProcessModel(q_accel=0.7, q_turn=0.03)
+    x = np.array([0.0, 0.0, 12.0, 0.9])
+    dt = 0.8
+    A = np.zeros((4, 4))
+    A[:2, 2:] = proc.F(x, 1.0)[:2, 2:]  # continuous linearisation (F = I + A dt)
+    G = np.vstack([np.zeros((2, 2)), np.eye(2)])
+    # Van Loan (1978): expm([[-A, G Qc G^T], [0, A^T]] dt) = [[., M12], [0, M22]], Q = M22^T M12
+    M = np.block([[-A, G @ proc.Qc() @ G.T], [np.zeros((4, 4)), A.T]]) * dt
+    E = scipy.linalg.expm(M)
+    Q_vl = E[4:, 4:].T @ E[:4, 4:]
+    np.testing.assert_allclose(proc.Q(x, dt), Q_vl, rtol=1e-10, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(proc.Q(x, dt)) > 0)
+
+
+def test_simulated_truth_noise_matches_Q():
+    """One step of the noise-driven truth (target_derivative with random u) has cov ~ Q."""
+    proc = ProcessModel(q_accel=0.5, q_turn=0.01)
+    x0 = np.array([0.0, 0.0, 10.0, 0.6])
+    X = simulate_target(np.tile(x0, (4000, 1)), 1.0, 1, proc, np.random.default_rng(1),
+                        substeps=20)
+    d = X[1] - proc.f(x0, 1.0)
+    C = np.cov(d.T)
+    Q = proc.Q(x0, 1.0)
+    s = np.sqrt(np.diag(Q))
+    np.testing.assert_allclose(d.mean(0) / s, 0.0, atol=0.08)
+    np.testing.assert_allclose(C / np.outer(s, s), Q / np.outer(s, s), atol=0.08)
+
+
+# ------------------------------------------------------------------------------- measurement
+def test_symbolic_measurement_equals_project_to_pixels():
+    meas = PixelMeasurementModel(CAM)
+    xs, ps, atts = ca.SX.sym("x", 4), ca.SX.sym("p", 3), ca.SX.sym("a", 3)
+    h = ca.Function("h", [xs, ps, atts], [meas.pixels(xs, ps, atts)])
+    rng = np.random.default_rng(2)
+    cx, cy = CAM.principal_point
+    for _ in range(30):
+        pose, tgt = random_view(rng)
+        x = np.r_[tgt[:2], 5.0, 1.0]
+        ref = project_to_pixels(pose.p_ned, pose.attitude, tgt, CAM.elevation, CAM.azimuth,
+                                CAM.focal_px, cx, cy)
+        np.testing.assert_allclose(np.array(h(x, pose.p_ned, pose.attitude)).ravel(), ref,
+                                   atol=1e-9)
+        np.testing.assert_allclose(meas.h(x, pose), ref, atol=1e-12)
+        np.testing.assert_allclose(CAM.pixels(pose.p_ned, pose.attitude, tgt), ref, atol=1e-12)
+        # back-projection inverts the measurement on the ground plane
+        np.testing.assert_allclose(meas.back_project(ref, pose), tgt[:2], atol=1e-7)
+
+
+def test_batched_projection_marks_points_behind_camera():
+    pose = Pose([0, 0, -100.0], [0, 0, 0])
+    cam = Camera(elevation=np.deg2rad(20))  # forward-looking
+    meas = PixelMeasurementModel(cam)
+    X = np.array([[300.0, 0, 5, 0], [-300.0, 0, 5, 0]]).T  # ahead, behind
+    uv = meas.h(X, pose)
+    assert uv.shape == (2, 2)
+    np.testing.assert_allclose(uv[:, 0], meas.h(X[:, 0], pose))
+    assert np.all(np.isnan(uv[:, 1])) and meas.h(X[:, 1], pose) is None
+
+
+@pytest.mark.parametrize("method", ["H", "H_casadi"])
+def test_measurement_jacobian_matches_finite_differences(method):
+    meas = PixelMeasurementModel(CAM, down=-1.5)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        pose, tgt = random_view(rng)
+        x = np.r_[tgt[:2], 4.0, -2.0]
+        J = getattr(meas, method)(x, pose)
+        np.testing.assert_allclose(J, fd_jacobian(lambda y, pose=pose: meas.h(y, pose), x),
+                                   rtol=1e-6, atol=1e-7)
+        assert np.all(J[:, 2:] == 0.0)
+
+
+def test_pose_uncertainty_inflates_R_like_monte_carlo():
+    meas = PixelMeasurementModel(CAM, sigma_px=1.0, sigma_pos_m=0.5, sigma_att_rad=0.002)
+    rng = np.random.default_rng(4)
+    pose, tgt = random_view(rng)
+    x = np.r_[tgt[:2], 0.0, 0.0]
+    R = meas.R(x, pose)
+    z = np.array([meas.h(x, Pose(pose.p_ned + 0.5 * rng.standard_normal(3),
+                                 pose.attitude + 0.002 * rng.standard_normal(3)))
+                  for _ in range(3000)])
+    C = np.cov(z.T) + np.eye(2)
+    np.testing.assert_allclose(C, R, rtol=0.1, atol=0.1 * np.sqrt(R[0, 0] * R[1, 1]))
+    assert R[0, 0] > 1.5 and R[1, 1] > 1.5
+
+
+# --------------------------------------------------------------------------------- detection
+def test_detection_rates_clutter_and_noise():
+    det = DetectionModel(CAM, sigma_px=3.0, p_miss=0.2, p_clutter=0.1, sigma_pos_m=2.0,
+                         sigma_att_rad=0.01)
+    rng = np.random.default_rng(5)
+    pose, tgt = random_view(rng)
+    uv_true = CAM.pixels(pose.p_ned, pose.attitude, tgt)
+    n = 4000
+    ds = [det.detect(pose.p_ned, pose.attitude, tgt, rng) for _ in range(n)]
+    kinds = np.array([d.kind for d in ds])
+    p_missed = np.mean(kinds == "missed")
+    p_clut = np.mean(kinds[kinds != "missed"] == "clutter")
+    assert abs(p_missed - 0.2) < 4 * np.sqrt(0.2 * 0.8 / n)
+    assert abs(p_clut - 0.1) < 4 * np.sqrt(0.1 * 0.9 / (n * 0.8))
+    assert all((d.z is None) == (d.kind == "missed") for d in ds)
+    clutter = np.array([d.z for d in ds if d.kind == "clutter"])
+    assert np.all((clutter >= 0) & (clutter <= [CAM.width_px, CAM.height_px]))
+    np.testing.assert_allclose(clutter.mean(0), [640, 480], atol=60)  # uniform: sd ~ 370/sqrt(n)
+    hits = np.array([d.z for d in ds if d.kind == "target"]) - uv_true
+    np.testing.assert_allclose(hits.mean(0), 0.0, atol=0.3)
+    np.testing.assert_allclose(hits.std(0), 3.0, rtol=0.06)
+    dp = np.array([d.pose.p_ned - pose.p_ned for d in ds])
+    da = np.array([d.pose.attitude - pose.attitude for d in ds])
+    np.testing.assert_allclose(dp.std(0), 2.0, rtol=0.06)
+    np.testing.assert_allclose(da.std(0), 0.01, rtol=0.06)
+
+
+def test_no_detection_out_of_view_or_out_of_range():
+    rng = np.random.default_rng(6)
+    det = DetectionModel(CAM, p_clutter=1.0)  # clutter replaces detections, never creates one
+    pose, tgt = random_view(rng)
+    far = tgt + np.r_[5000.0, 0.0, 0.0]
+    assert all(det.detect(pose.p_ned, pose.attitude, far, rng).kind == "not_in_view"
+               for _ in range(50))
+    short = DetectionModel(Camera(elevation=CAM.elevation, azimuth=CAM.azimuth, max_range=10.0))
+    d = short.detect(pose.p_ned, pose.attitude, tgt, rng)
+    assert d.z is None and d.kind == "not_in_view"
+    # identical seeds give identical frames; the pose is reported even without a detection
+    a = DetectionModel(CAM, p_miss=0.5).detect(pose.p_ned, pose.attitude, tgt,
+                                                np.random.default_rng(9))
+    b = DetectionModel(CAM, p_miss=0.5).detect(pose.p_ned, pose.attitude, tgt,
+                                                np.random.default_rng(9))
+    assert a.kind == b.kind and (a.z is None or np.array_equal(a.z, b.z))
+    with pytest.raises(ValueError):
+        DetectionModel(CAM, p_miss=1.5)
