@@ -111,5 +111,10 @@ def version() -> None:
     typer.echo(__version__)
 
 
+from boresight.cli_sweep import sweep  # noqa: E402  (imports only typer at module level)
+
+app.command("sweep")(sweep)
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

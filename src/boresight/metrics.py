@@ -10,7 +10,10 @@ import numpy as np
 from boresight import __version__
 from boresight.sim.closed_loop import Run
 
-__all__ = ["compute_metrics"]
+__all__ = ["compute_metrics", "estimation_metrics", "reacquisitions"]
+
+#: a gap in detections shorter than this is a miss, not a loss of the target [s]
+LOSS_MIN_GAP_S = 1.0
 
 
 def _finite_stat(a: np.ndarray, fn) -> float | None:
@@ -62,4 +65,62 @@ def compute_metrics(run: Run) -> dict[str, Any]:
         "envelope_violations": excess,
         "envelope_ok": all(v <= 1e-9 for v in excess.values()),
         "wall_time_s": run.wall_time_s,
+        **estimation_metrics(run),
     }
+
+
+def reacquisitions(t: np.ndarray, detected: np.ndarray,
+                   min_gap: float = LOSS_MIN_GAP_S) -> list[dict[str, float | None]]:
+    """Each loss of the target after its first detection: when it was lost (last detection),
+    when it was seen again (``None`` if never) and the time in between. Gaps shorter than
+    ``min_gap`` are single missed frames, not losses."""
+    idx = np.flatnonzero(detected)
+    out: list[dict[str, float | None]] = []
+    if idx.size == 0:
+        return out
+    for a, b in zip(idx[:-1], idx[1:], strict=True):
+        if t[b] - t[a] > min_gap:
+            out.append({"lost_at_s": float(t[a]), "reacquired_at_s": float(t[b]),
+                        "duration_s": float(t[b] - t[a])})
+    if t[-1] - t[idx[-1]] > min_gap:
+        out.append({"lost_at_s": float(t[idx[-1]]), "reacquired_at_s": None,
+                    "duration_s": None})
+    return out
+
+
+def estimation_metrics(run: Run) -> dict[str, Any]:
+    """``estimation`` (the paper's Table 1 columns, NEES, gating) and ``reacquisition``."""
+    f = run.frames
+    if f is None or f.t.size == 0:
+        return {}
+    from boresight.estimation import estimation_errors
+    from boresight.sim.sensing import DETECTION_KINDS
+
+    detected = f.kind == DETECTION_KINDS.index("target")
+    losses = reacquisitions(f.t, detected)
+    durations = [d["duration_s"] for d in losses if d["duration_s"] is not None]
+    out: dict[str, Any] = {
+        "reacquisition": {
+            "losses": losses,
+            "count": len(losses),
+            "never_reacquired": sum(1 for d in losses if d["duration_s"] is None),
+            "median_s": float(np.median(durations)) if durations else None,
+            "max_s": float(np.max(durations)) if durations else None,
+        },
+        "detections": {
+            "frames": int(f.t.size),
+            "camera_rate_hz": 1.0 / run.setup.sensing.period,
+            **{k: int(np.sum(f.kind == i)) for i, k in enumerate(DETECTION_KINDS)},
+        },
+    }
+    if run.setup.sensing.is_truth:
+        out["estimation"] = {"kind": "truth"}
+        return out
+    est = estimation_errors(f.truth, f.mean, f.cov)
+    measured = f.accepted >= 0
+    est["rejected_fraction"] = (float(np.mean(f.accepted[measured] == 0))
+                                if measured.any() else 0.0)
+    est["kind"] = type(run.setup.sensing.estimator).__name__.lower()
+    out["estimation"] = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                         for k, v in est.items()}
+    return out

@@ -8,6 +8,7 @@ from typing import Protocol
 
 import numpy as np
 
+from boresight.estimation.base import Estimate
 from boresight.target import TargetState
 
 __all__ = ["Plan", "SolverStats", "Planner", "TargetEstimate"]
@@ -59,4 +60,9 @@ class Planner(Protocol):
 
     name: str
 
-    def plan(self, t: float, own_state: np.ndarray, target: TargetEstimate) -> Plan: ...
+    def plan(self, t: float, own_state: np.ndarray, target: TargetEstimate,
+             estimate: Estimate | None = None) -> Plan:
+        """Plan from the own state and the target belief ``target`` (the estimate's mean, or
+        the truth); ``estimate`` carries the estimator's full state (mean and covariance) when
+        there is one, for planners that use the uncertainty (§VI recapture)."""
+        ...

@@ -120,7 +120,8 @@ class BaselinePlanner:
         pitch = math.asin(float(np.clip(climb / max(va, 1.0), -0.5, 0.5)))
         return roll, pitch, self.s.airspeed_mps
 
-    def plan(self, t: float, own_state: np.ndarray, target: TargetState) -> Plan:
+    def plan(self, t: float, own_state: np.ndarray, target: TargetState,
+             estimate: object | None = None) -> Plan:
         t_start = time.perf_counter()
 
         def feedback(tk: float, x: np.ndarray) -> np.ndarray:

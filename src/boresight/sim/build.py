@@ -14,7 +14,8 @@ from boresight.aircraft import AircraftParams, Envelope
 from boresight.camera import Camera
 from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.sim.closed_loop import Setup, initial_state
-from boresight.sim.scenario import RecordedTarget, Scenario, builtin_track_path
+from boresight.sim.sensing import Occlusion, Sensing
+from boresight.sim.scenario import RecordedTarget, Scenario, WaypointsTarget, builtin_track_path
 from boresight.target import (
     ConstantTurn,
     RandomAgile,
@@ -58,6 +59,11 @@ def build_camera(sc: Scenario) -> Camera:
 
 def build_target(sc: Scenario, rng: np.random.Generator) -> TargetMotion:
     tg = sc.target
+    if isinstance(tg, WaypointsTarget):
+        pts = np.asarray(tg.points, dtype=float)
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        t = np.r_[0.0, np.cumsum(seg)] / tg.speed_mps
+        return RecordedTrack(t, pts[:, 0], pts[:, 1])
     if isinstance(tg, RecordedTarget):
         path = (builtin_track_path(tg.path.removeprefix("builtin:"))
                 if tg.path.startswith("builtin:") else tg.path)
@@ -82,11 +88,52 @@ def build_target(sc: Scenario, rng: np.random.Generator) -> TargetMotion:
     raise AssertionError(f"unhandled target kind {tg.kind!r}")  # pragma: no cover
 
 
+def build_sensing(sc: Scenario, camera: Camera, target: TargetMotion,
+                  rng: np.random.Generator) -> Sensing:
+    """Detector and estimator; the filter starts from a cue: the truth perturbed by one draw of
+    the initial uncertainty (so the start error is consistent with the initial covariance)."""
+    from boresight.estimation import (
+        EKF,
+        UKF,
+        DetectionModel,
+        MerweSigmaPoints,
+        PixelMeasurementModel,
+        ProcessModel,
+        TruthEstimator,
+    )
+
+    e = sc.estimator
+    att_sigma = rad(e.sigma_pose_att_deg)
+    detection = DetectionModel(camera, sigma_px=e.sigma_px, p_miss=e.p_miss,
+                               p_clutter=e.p_clutter, sigma_pos_m=e.sigma_pose_pos_m,
+                               sigma_att_rad=att_sigma)
+    occl = tuple(Occlusion(o.north_m, o.east_m, o.radius_m) for o in sc.occlusions)
+    period = 1.0 / e.camera_rate_hz
+    if e.kind == "truth":
+        return Sensing(detection, TruthEstimator(), period, occl, rng)
+    process = ProcessModel(q_accel=e.q_accel, q_turn=e.q_turn)
+    meas = PixelMeasurementModel(camera, sigma_px=max(e.sigma_px, 1e-3),
+                                 sigma_pos_m=e.sigma_pose_pos_m, sigma_att_rad=att_sigma)
+    sig = np.array([e.init_sigma_pos_m, e.init_sigma_pos_m, e.init_sigma_speed_mps,
+                    rad(e.init_sigma_heading_deg)])
+    mean0 = target.state(0.0).x + sig * rng.standard_normal(4)
+    mean0[2] = max(mean0[2], 0.0)
+    cov0 = np.diag(sig**2)
+    if e.kind == "ekf":
+        est = EKF(process, meas, gate_probability=e.gate_probability, mean=mean0, cov=cov0)
+    else:
+        pts = MerweSigmaPoints(alpha=e.ukf.alpha, beta=e.ukf.beta, kappa=e.ukf.kappa)
+        est = UKF(process, meas, points=pts, gate_probability=e.gate_probability, mean=mean0,
+                  cov=cov0)
+    return Sensing(detection, est, period, occl, rng)
+
+
 def build_setup(sc: Scenario) -> Setup:
     """All run objects for ``sc``; randomness flows from one generator seeded by the scenario."""
     rng = np.random.default_rng(sc.seed)
     params, env, cam = build_params(sc), build_envelope(sc), build_camera(sc)
     target = build_target(sc, rng)
+    sensing = build_sensing(sc, cam, target, np.random.default_rng([sc.seed, 1]))
     ini = sc.initial
     x0 = initial_state(ini.north_m, ini.east_m, ini.altitude_m, ini.airspeed_mps,
                        rad(ini.heading_deg), rad(ini.roll_deg), rad(ini.pitch_deg))
@@ -96,4 +143,5 @@ def build_setup(sc: Scenario) -> Setup:
         altitude_m=b.altitude_m), altitude_hold=ini.altitude_m)
     return Setup(name=sc.name, params=params, envelope=env, camera=cam, target=target,
                  planner=planner, x0=x0, duration=sc.duration_s, dt=sc.sim.dt_s,
-                 replan_period=sc.planner.replan_period_s, objective_method=sc.objective.method)
+                 replan_period=sc.planner.replan_period_s, objective_method=sc.objective.method,
+                 sensing=sensing)

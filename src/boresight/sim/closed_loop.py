@@ -8,14 +8,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.camera import Camera, ground_point_batch, off_axis_angle
 from boresight.planning.base import Plan, Planner, SolverStats
-from boresight.target import TargetMotion
+from boresight.sim.sensing import FrameLog, Sensing
+from boresight.target import TargetMotion, TargetState
 
 __all__ = ["Setup", "Run", "simulate", "initial_state"]
 
@@ -42,6 +44,7 @@ class Setup:
     dt: float = 0.02
     replan_period: float = 1.0
     objective_method: int = 2
+    sensing: Sensing | None = None  # None: the planner is given the true target state
 
 
 @dataclass
@@ -64,6 +67,7 @@ class Run:
     horizon: np.ndarray
     replans: list[dict[str, float | str | bool]] = field(default_factory=list)
     wall_time_s: float = 0.0
+    frames: FrameLog | None = None
 
     @property
     def ground_distance(self) -> np.ndarray:
@@ -76,6 +80,15 @@ def _record_plan(plan: Plan, t: float) -> dict[str, float | str | bool]:
     s: SolverStats = plan.stats
     return {"t": t, "time_ms": 1e3 * s.time_s, "iterations": s.iterations, "status": s.status,
             "success": s.success, "fallback": s.fallback, "horizon_s": plan.horizon_s}
+
+
+def _extrapolate(ts: TargetState, t: float) -> TargetState:
+    """Move a belief to time ``t`` at constant speed and heading (§V assumption)."""
+    dt = t - ts.t
+    if dt <= 0.0:
+        return ts
+    return replace(ts, t=t, north=ts.north + ts.speed * math.cos(ts.heading) * dt,
+                   east=ts.east + ts.speed * math.sin(ts.heading) * dt)
 
 
 def simulate(setup: Setup, progress: Callable[[float], None] | None = None) -> Run:
@@ -98,14 +111,26 @@ def simulate(setup: Setup, progress: Callable[[float], None] | None = None) -> R
                               tracks.heading])
     replans: list[dict[str, float | str | bool]] = []
     plan: Plan | None = None
+    sensing = setup.sensing
+    steps_per_frame = (max(1, int(round(sensing.period / setup.dt)))
+                       if sensing is not None else 0)
+    estimate = None
     for k in range(n):
+        tk = float(t[k])
+        if sensing is not None and k % steps_per_frame == 0:
+            estimate = sensing.frame(tk, x[k], tracks[k])
         if k % steps_per_replan == 0:
-            plan = setup.planner.plan(float(t[k]), x[k].copy(), setup.target.state(float(t[k])))
-            replans.append(_record_plan(plan, float(t[k])))
+            if estimate is not None and not sensing.is_truth:
+                belief = _extrapolate(estimate.to_target_state(down=float(tracks.down[k])), tk)
+            else:
+                belief = tracks[k]
+            extra = {"estimate": estimate} if estimate is not None else {}
+            plan = setup.planner.plan(tk, x[k].copy(), belief, **extra)
+            replans.append(_record_plan(plan, tk))
             if progress is not None:
-                progress(float(t[k]))
+                progress(tk)
         assert plan is not None
-        u[k] = plan.control(float(t[k]), x[k])
+        u[k] = plan.control(tk, x[k])
         horizon[k] = plan.horizon_s
         x[k + 1] = rk4_step(x[k], u[k], setup.params, setup.dt)
         if not np.all(np.isfinite(x[k + 1])):
@@ -123,6 +148,7 @@ def simulate(setup: Setup, progress: Callable[[float], None] | None = None) -> R
         progress(setup.duration)
     return Run(setup=setup, t=t, x=x, u=u, target=target, xi=np.asarray(xi), visible=visible,
                slant_range=rng, ground=ground, horizon=horizon, replans=replans,
-               wall_time_s=time.perf_counter() - wall0)
+               wall_time_s=time.perf_counter() - wall0,
+               frames=sensing.log() if sensing is not None else None)
 
 

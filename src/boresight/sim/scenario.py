@@ -153,10 +153,67 @@ class RecordedTarget(_Model):
                       "names a track shipped with boresight.")
 
 
+class WaypointsTarget(_Model):
+    """A polyline driven at constant speed (linear interpolation between the points)."""
+
+    kind: Literal["waypoints"]
+    points: list[tuple[float, float]] = Field(..., min_length=2, description="[north_m, "
+                                              "east_m] pairs, in driving order.")
+    speed_mps: float = Field(5.0, gt=0, le=60)
+
+    @model_validator(mode="after")
+    def _distinct(self) -> WaypointsTarget:
+        for i, (a, b) in enumerate(zip(self.points, self.points[1:], strict=False)):
+            if a == b:
+                raise ValueError(f"points {i} and {i + 1} coincide")
+        return self
+
+
 TargetSpec = Annotated[
-    StraightTarget | SinusoidTarget | TurnTarget | AgileTarget | StopAndGoTarget | RecordedTarget,
+    StraightTarget | SinusoidTarget | TurnTarget | AgileTarget | StopAndGoTarget | RecordedTarget
+    | WaypointsTarget,
     Field(discriminator="kind"),
 ]
+
+
+class OcclusionSpec(_Model):
+    """Ground cover: a target inside this disc cannot be detected, although in view."""
+
+    north_m: float = Field(..., ge=-1e5, le=1e5)
+    east_m: float = Field(..., ge=-1e5, le=1e5)
+    radius_m: float = Field(..., gt=0, le=1e4)
+
+
+class UKFSpec(_Model):
+    alpha: float = Field(1.0, gt=0, le=10, description="Sigma-point spread.")
+    beta: float = Field(2.0, ge=0, le=10, description="Prior knowledge of the distribution "
+                        "(2 is optimal for Gaussians).")
+    kappa: float = Field(0.0, ge=-3, le=10, description="Secondary scaling.")
+
+
+class EstimatorSpec(_Model):
+    """Target estimation from the camera (paper §VI)."""
+
+    kind: Literal["truth", "ekf", "ukf"] = Field(
+        "ukf", description="truth: the planner sees the true target state.")
+    camera_rate_hz: float = Field(10.0, gt=0, le=100, description="Frames per second.")
+    sigma_px: float = Field(2.0, ge=0, le=100, description="Pixel noise (1 sigma, per axis).")
+    p_miss: float = Field(0.0, ge=0, le=1, description="Probability of no detection in view.")
+    p_clutter: float = Field(0.0, ge=0, le=1, description="Probability that a report is a "
+                             "random pixel (outlier).")
+    sigma_pose_pos_m: float = Field(0.0, ge=0, le=100, description="Own-position noise.")
+    sigma_pose_att_deg: float = Field(0.0, ge=0, le=20, description="Own-attitude noise.")
+    q_accel: float = Field(0.5, gt=0, le=100, description="Process-noise intensity of the "
+                           "target acceleration u1 [m^2/s^3].")
+    q_turn: float = Field(0.01, gt=0, le=10, description="Process-noise intensity of the "
+                          "target turn rate u2 [rad^2/s^3].")
+    gate_probability: float | None = Field(0.997, gt=0.5, lt=1, description="NIS gate; "
+                                           "null disables gating.")
+    init_sigma_pos_m: float = Field(15.0, gt=0, le=1e4, description="Initial position "
+                                    "uncertainty (the cue the filter starts from).")
+    init_sigma_speed_mps: float = Field(2.0, gt=0, le=100)
+    init_sigma_heading_deg: float = Field(20.0, gt=0, le=180)
+    ukf: UKFSpec = UKFSpec()
 
 
 # --- planner ---------------------------------------------------------------------------------
@@ -204,6 +261,8 @@ class Scenario(_Model):
     target: TargetSpec = Field(default_factory=lambda: StraightTarget(kind="straight"))
     planner: PlannerSpec = PlannerSpec()
     objective: ObjectiveSpec = ObjectiveSpec()
+    estimator: EstimatorSpec = EstimatorSpec()
+    occlusions: list[OcclusionSpec] = Field(default_factory=list, max_length=100)
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -268,7 +327,7 @@ def _loc(err: dict[str, Any]) -> str:
     # drop union discriminator tags (e.g. 'straight') from the location
     parts = [str(p) for p in err["loc"]]
     if len(parts) >= 2 and parts[0] == "target" and parts[1] in {
-            "straight", "sinusoid", "turn", "agile", "stop-and-go", "recorded"}:
+            "straight", "sinusoid", "turn", "agile", "stop-and-go", "recorded", "waypoints"}:
         parts.pop(1)
     return ".".join(parts) or "(scenario)"
 
