@@ -102,3 +102,20 @@ def test_default_run_without_argument(tmp_path):
     r = cli("run", "--no-figures", "--set", "duration_s=3", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (Path(tmp_path) / "runs" / "straight" / "metrics.json").exists()
+
+
+def test_estimators_command_writes_table(tmp_path):
+    out = tmp_path / "est"
+    r = cli("estimators", "side-orbit", "--seeds", "2", "--out", str(out), "--set",
+            "duration_s=15", "-j", "1")
+    assert r.returncode == 0, r.stderr
+    table = json.loads((out / "table.json").read_text())
+    assert [row["filter"] for row in table["rows"]] == ["EKF", "UKF"]
+    for row in table["rows"]:
+        assert row["seeds"] == 2
+        assert 0 <= row["avg_n (m)"] < 20 and row["std_psi (deg)"] >= 0
+        lo, hi = row["nees_bounds_95"]
+        assert lo < 4 < hi
+    assert (out / "fig5.png").stat().st_size > 10_000
+    assert (out / "table.csv").read_text().startswith("filter,seeds,avg_n (m)")
+    assert "EKF" in r.stdout and "UKF" in r.stdout

@@ -90,6 +90,72 @@ def _summary(console, m: dict, out_dir: Path) -> None:
 
 
 @app.command()
+def estimators(
+    scenario: Annotated[str | None, typer.Argument(
+        help="Scenario YAML or built-in name (default: the default scenario).")] = None,
+    seeds: Annotated[int, typer.Option("--seeds", "-n", min=1, max=10000,
+                                       help="Seeds 0..N-1 per filter.")] = 20,
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", help="Folder for table.csv, table.json, fig5.png "
+                            "(default: runs/estimators-<scenario>).")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", "-s", help="Override a setting "
+                                                   "(repeatable).")] = None,
+    workers: Annotated[int, typer.Option("--workers", "-j", min=1, help="Processes.")] = 2,
+) -> None:
+    """EKF against UKF on the same scenario and noise draws over N seeds (paper Table 1)."""
+    from boresight.sim.scenario import ScenarioError, load_scenario
+
+    try:
+        sc = load_scenario(scenario, set_ or [])
+    except ScenarioError as exc:
+        _fail(str(exc))
+    import csv
+    import io
+
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+    from rich.table import Table
+
+    from boresight.estimation.compare import TABLE_COLUMNS, compare_estimators, fig5, table_rows
+    from boresight.io import atomic_dir
+
+    console = Console(stderr=True)
+    out_dir = out or Path("runs") / f"estimators-{sc.name}"
+    with Progress(BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  console=console) as prog:
+        task = prog.add_task("runs", total=2 * seeds)
+        runs = compare_estimators(scenario, set_ or [], seeds, workers=workers,
+                                  progress=lambda: prog.advance(task))
+    rows = table_rows(runs)
+    with atomic_dir(out_dir) as tmp:
+        (tmp / "table.json").write_text(json.dumps(
+            {"scenario": sc.name, "overrides": set_ or [], "seeds": seeds, "rows": rows},
+            indent=2) + "\n")
+        buf = io.StringIO()
+        flat = [{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()}
+                for r in rows]
+        w = csv.DictWriter(buf, fieldnames=list(flat[0]))
+        w.writeheader()
+        w.writerows(flat)
+        (tmp / "table.csv").write_text(buf.getvalue())
+        fig5(runs, tmp / "fig5.png")
+    t = Table(title=f"Target estimation errors, {sc.name}, {seeds} seeds (cf. paper Table 1)")
+    t.add_column("")
+    for _, a, s in TABLE_COLUMNS:
+        t.add_column(a.replace(" ", "\n", 1))
+        t.add_column(s.replace(" ", "\n", 1))
+    t.add_column("NEES\nmean")
+    t.add_column("in view")
+    for r in rows:
+        t.add_row(r["filter"], *[f"{r[c]:.2f}" for _, a, s in TABLE_COLUMNS for c in (a, s)],
+                  f"{r['nees_mean']:.2f}", f"{r['fraction_in_view_mean']:.3f}")
+    Console(width=max(Console().width, 150)).print(t)
+    lo, hi = rows[0]["nees_bounds_95"]
+    console.print(f"avg-NEES 95 % bounds over {seeds} seeds: [{lo:.2f}, {hi:.2f}]; written to "
+                  f"{out_dir}")
+
+
+@app.command()
 def scenarios() -> None:
     """List the built-in scenarios."""
     from rich.console import Console

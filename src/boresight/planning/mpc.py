@@ -29,7 +29,13 @@ import numpy as np
 
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.camera import Camera
-from boresight.objectives import ObjectiveWeights, cos_xi_state, stage_reward
+from boresight.objectives import (
+    ObjectiveWeights,
+    cos_xi_state,
+    range_penalty,
+    slant_range,
+    stage_reward,
+)
 from boresight.planning.autopilot import Autopilot
 from boresight.planning.base import Plan, Planner, SolverStats
 from boresight.planning.horizon import FixedHorizon, HorizonPolicy
@@ -39,6 +45,7 @@ __all__ = ["MPCSettings", "MPCPlanner"]
 
 _X_SCALE = np.array([100.0, 100.0, 100.0, 20.0, 5.0, 5.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
 _N_PATH = 10  # envelope rows per checked point
+_NP = 12 + 5 + 2 + 6  # parameters: x0, target (n, e, d, vn, ve), dt, tau, u_prev
 
 
 @dataclass(frozen=True)
@@ -57,7 +64,9 @@ class MPCSettings:
     bank_guesses : constant-bank autopilot rollouts used as extra initial guesses [rad].
     max_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy : IPOPT options.
     max_solve_time_s : IPOPT wall-time cap per solve.
-    jit : compile the NLP functions with CasADi's JIT (gcc), slower build, faster solves.
+    structure : "sx" (one expanded SX graph) or "mx" (the node function mapped over the nodes).
+    jit, jit_flags : compile the node function and its derivatives with gcc (``structure="mx"``).
+    mu_init_warm : IPOPT's initial barrier parameter for warm-started solves.
     min_shift_horizon_s : shortest remainder of the previous plan usable as a fallback.
     """
 
@@ -84,7 +93,10 @@ class MPCSettings:
     hessian: str = "exact"
     mu_strategy: str = "monotone"
     max_solve_time_s: float = 0.15
+    structure: str = "sx"
     jit: bool = False
+    jit_flags: str = "-O1"
+    mu_init_warm: float = 1e-3
     min_shift_horizon_s: float = 2.0
 
 
@@ -145,65 +157,74 @@ class MPCPlanner:
               e.altitude_max - s.margin_altitude]
         return np.array(lb), np.array(ub)
 
+    def _node_function(self) -> ca.Function:
+        """One shooting interval as an SX function (the NLP calls it N times).
+
+        Inputs: previous node state and control (scaled), the node's end state (scaled), the
+        parameter vector and the node index. Outputs: ``[defect (12); envelope rows at every
+        sub-step (10 M)]`` and the node's running cost.
+        """
+        s, cam = self.s, self.camera
+        M = s.substeps
+        xs, us = ca.DM(_X_SCALE), ca.DM(self._u_scale)
+        zp, v, z = ca.SX.sym("zp", 12), ca.SX.sym("v", 6), ca.SX.sym("z", 12)
+        P, kk = ca.SX.sym("p", _NP), ca.SX.sym("k")
+        tg, dt, tau = P[12:17], P[17], P[18]
+        h = dt / M
+        uk = v * us
+        xk = zp * xs
+        rows, cost = [], 0
+        for j in range(M):
+            xk = rk4_step(xk, uk, self.params, h)
+            xe = z * xs if j == M - 1 else xk
+            tj = (kk * M + j + 1) * h
+            p_t = ca.vertcat(tg[0] + tg[3] * tj, tg[1] + tg[4] * tj, tg[2])
+            r = stage_reward(xe, p_t, elevation=cam.elevation, azimuth=cam.azimuth,
+                             fov=cam.fov, max_range=cam.max_range, method=s.method,
+                             tau=tau, weights=s.weights, d0=s.d0)
+            cost = cost - h * r + h * s.w_rates * ca.sumsqr(xe[9:12]) \
+                + h * s.w_vw * (xe[4] ** 2 + xe[5] ** 2)
+            rows.append(self._path(xe))
+        g = ca.vertcat(z - xk / xs, *rows)   # shooting defect (scaled), then envelope rows
+        opts: dict[str, Any] = {}
+        if s.jit:
+            opts = {"jit": True, "compiler": "shell",
+                    "jit_options": {"flags": [s.jit_flags], "verbose": False}}
+        return ca.Function("mpc_node", [zp, v, z, P, kk], [g, cost], opts)
+
     def _build(self) -> None:
         s, cam = self.s, self.camera
         N, M = s.nodes, s.substeps
-        xs, us = ca.DM(_X_SCALE), ca.DM(self._u_scale)
-        # parameters: x0 (12), target n, e, d, vn, ve (5), dt, tau, u_prev (6)
-        P = ca.SX.sym("p", 12 + 5 + 2 + 6)
-        x0, tg, dt, tau, u_prev = P[0:12], P[12:17], P[17], P[18], P[19:25]
-        Z = ca.SX.sym("z", 12, N)
-        V = ca.SX.sym("v", 6, N)
-        h = dt / M
-        g, lbg, ubg = [], [], []
-        lbp, ubp = self._path_bounds()
-        J = 0
-        x_prev = x0
-        w_rates = np.array([1.0, 1.0, 1.0])
-        for k in range(N):
-            uk = V[:, k] * us
-            xk = x_prev
-            for j in range(M):
-                xk = rk4_step(xk, uk, self.params, h)
-                tj = (k * M + j + 1) * h
-                p_t = ca.vertcat(tg[0] + tg[3] * tj, tg[1] + tg[4] * tj, tg[2])
-                if j < M - 1:
-                    g.append(self._path(xk))
-                    lbg.append(lbp)
-                    ubg.append(ubp)
-                    xe = xk
-                else:
-                    xe = Z[:, k] * xs
-                r = stage_reward(xe, p_t, elevation=cam.elevation, azimuth=cam.azimuth,
-                                 fov=cam.fov, max_range=cam.max_range, method=s.method,
-                                 tau=tau, weights=s.weights, d0=s.d0)
-                rates = xe[9:12]
-                J = J - h * r + h * s.w_rates * ca.sum1(w_rates * rates**2) \
-                    + h * s.w_vw * (xe[4] ** 2 + xe[5] ** 2)
-            g.append(Z[:, k] - xk / xs)           # shooting defect (scaled)
-            lbg.append(np.zeros(12))
-            ubg.append(np.zeros(12))
-            g.append(self._path(Z[:, k] * xs))
-            lbg.append(lbp)
-            ubg.append(ubp)
-            du = V[:, k] - (u_prev / us if k == 0 else V[:, k - 1])
-            J = J + s.w_du * ca.sumsqr(du)
-            x_prev = Z[:, k] * xs
-        xN = Z[:, N - 1] * xs
-        tN = N * dt
+        F = self._node_function()
+        sym = ca.SX if s.structure == "sx" else ca.MX
+        P = sym.sym("p", _NP)
+        W = sym.sym("w", 18 * N)
+        blk = ca.reshape(W, 18, N)
+        Z, V = blk[0:12, :], blk[12:18, :]
+        x0s = P[0:12] / ca.DM(_X_SCALE)
+        u_prev = P[19:25] / ca.DM(self._u_scale)
+        Zp = ca.horzcat(x0s, Z[:, 0:N - 1])
+        if s.structure == "sx":
+            outs = [F(Zp[:, k], V[:, k], Z[:, k], P, k) for k in range(N)]
+            G = ca.horzcat(*[o[0] for o in outs])
+            J = ca.sum1(ca.vertcat(*[o[1] for o in outs]))
+        else:
+            Fm = F.map(N, "serial")
+            G, C = Fm(Zp, V, Z, ca.repmat(P, 1, N), ca.DM(np.arange(N)).T)
+            J = ca.sum2(C)
+        dU = V - ca.horzcat(u_prev, V[:, 0:N - 1])
+        J = J + s.w_du * ca.sumsqr(dU)
+        xN = Z[:, N - 1] * ca.DM(_X_SCALE)
+        tg, tN = P[12:17], N * P[17]
         p_tN = ca.vertcat(tg[0] + tg[3] * tN, tg[1] + tg[4] * tN, tg[2])
         wt = s.weights
-        from boresight.objectives import range_penalty, slant_range
-
         r_soft = 0.8 * cam.max_range if math.isfinite(cam.max_range) else 1e4
         J = J - wt.terminal_cos_xi * cos_xi_state(xN, p_tN, cam.elevation, cam.azimuth) \
             + wt.terminal_range * range_penalty(slant_range(xN, p_tN), r_soft)
-        # variable order per node: z_k (12), v_k (6)
-        w = ca.vertcat(*[ca.vertcat(Z[:, k], V[:, k]) for k in range(N)])
-        self._nw = w.numel()
+        self._nw = 18 * N
         self._g_block = 12 + _N_PATH * M
         opts: dict[str, Any] = {
-            "print_time": False, "expand": True,
+            "print_time": False,
             "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_iter, "ipopt.tol": s.tol,
             "ipopt.acceptable_tol": s.acceptable_tol,
@@ -213,20 +234,20 @@ class MPCPlanner:
             "ipopt.max_wall_time": s.max_solve_time_s,
             "ipopt.linear_solver": "mumps",
         }
-        if s.jit:
-            opts.update({"jit": True, "compiler": "shell",
-                         "jit_options": {"flags": ["-O1"], "verbose": False}})
-        nlp = {"x": w, "p": P, "f": J, "g": ca.vertcat(*g)}
+        if s.structure == "sx":
+            opts["expand"] = True
+        nlp = {"x": W, "p": P, "f": J, "g": ca.vec(G)}
         warm = dict(opts)
         warm.update({"ipopt.warm_start_init_point": "yes",
                      "ipopt.warm_start_bound_push": 1e-6,
                      "ipopt.warm_start_slack_bound_push": 1e-6,
                      "ipopt.warm_start_mult_bound_push": 1e-6,
-                     "ipopt.mu_init": 1e-3})
+                     "ipopt.mu_init": s.mu_init_warm})
         self._solver_cold = ca.nlpsol("mpc_cold", "ipopt", nlp, opts)
         self._solver_warm = ca.nlpsol("mpc_warm", "ipopt", nlp, warm)
-        self._lbg = np.concatenate(lbg)
-        self._ubg = np.concatenate(ubg)
+        lbp, ubp = self._path_bounds()
+        self._lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbp, M)]), N)
+        self._ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubp, M)]), N)
         lbv = np.tile(np.concatenate([np.full(12, -np.inf), self._ubv_u(-1)]), N)
         ubv = np.tile(np.concatenate([np.full(12, np.inf), self._ubv_u(+1)]), N)
         self._lbw, self._ubw = lbv, ubv

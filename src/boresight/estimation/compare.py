@@ -1,0 +1,148 @@
+"""EKF against UKF on one scenario over many seeds: the paper's Table 1 and Fig. 5.
+
+Both filters fly the same scenario with the same seeds, hence the same target, the same start
+cue and the same noise draws (the detector draws the same amount of randomness every frame).
+The planner flies on each filter's own estimate, so the trajectories may differ.
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from boresight.estimation.evaluate import average_nees_bounds, estimation_errors, nees
+
+__all__ = ["FilterRun", "run_filter_case", "compare_estimators", "table_rows", "fig5"]
+
+TABLE_COLUMNS = [
+    ("north_error_m", "avg_n (m)", "std_n (m)"),
+    ("east_error_m", "avg_e (m)", "std_e (m)"),
+    ("speed_error_mps", "avg_v (m/s)", "std_v (m/s)"),
+    ("heading_error_deg", "avg_psi (deg)", "std_psi (deg)"),
+]
+
+
+@dataclass
+class FilterRun:
+    """What one (filter, seed) closed-loop run leaves for the table."""
+
+    kind: str
+    seed: int
+    t: np.ndarray
+    truth: np.ndarray
+    mean: np.ndarray
+    cov: np.ndarray
+    fraction_in_view: float
+    rejected_fraction: float
+    target_track: np.ndarray   # (N, 2) on the plant grid
+    uav_track: np.ndarray      # (N, 2)
+
+
+def run_filter_case(args: tuple[str | None, list[str], str, int]) -> FilterRun:
+    """Run ``scenario`` with ``estimator.kind=kind`` and ``seed``; picklable for a pool."""
+    from boresight.metrics import compute_metrics
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+    from boresight.sim.scenario import load_scenario
+
+    scenario, overrides, kind, seed = args
+    sc = load_scenario(scenario, [*overrides, f"estimator.kind={kind}", f"seed={seed}"])
+    run = simulate(build_setup(sc))
+    m = compute_metrics(run)
+    f = run.frames
+    assert f is not None
+    step = max(1, int(round(0.5 / sc.sim.dt_s)))
+    return FilterRun(kind, seed, f.t, f.truth, f.mean, f.cov, m["fraction_in_view"],
+                     m["estimation"]["rejected_fraction"], run.target[::step, :2],
+                     run.x[::step, :2])
+
+
+def compare_estimators(scenario: str | None, overrides: list[str], seeds: int,
+                       kinds: tuple[str, ...] = ("ekf", "ukf"), workers: int = 1,
+                       progress: Any = None) -> dict[str, list[FilterRun]]:
+    """All (kind, seed) runs, grouped by kind."""
+    cases = [(scenario, list(overrides), k, s) for k in kinds for s in range(seeds)]
+    out: dict[str, list[FilterRun]] = {k: [] for k in kinds}
+    if workers <= 1:
+        results = map(run_filter_case, cases)
+        for r in results:
+            out[r.kind].append(r)
+            if progress:
+                progress()
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for r in pool.map(run_filter_case, cases):
+                out[r.kind].append(r)
+                if progress:
+                    progress()
+    return out
+
+
+def table_rows(runs: dict[str, list[FilterRun]]) -> list[dict[str, Any]]:
+    """One row per filter: Table 1 columns pooled over all frames of all seeds, the average
+    NEES with its 95 % chi-square bounds, time in view and the gated fraction."""
+    rows = []
+    for kind, rs in runs.items():
+        truth = np.concatenate([r.truth for r in rs])
+        mean = np.concatenate([r.mean for r in rs])
+        cov = np.concatenate([r.cov for r in rs])
+        err = estimation_errors(truth, mean, cov)
+        per_time = np.nanmean(np.stack([nees(r.truth, r.mean, r.cov) for r in rs]), axis=0)
+        lo, hi = average_nees_bounds(len(rs))
+        row: dict[str, Any] = {"filter": kind.upper(), "seeds": len(rs)}
+        for key, a, s in TABLE_COLUMNS:
+            row[a], row[s] = err[key]["mean"], err[key]["std"]
+        row.update({
+            "nees_mean": err["nees_mean"],
+            "nees_bounds_95": [lo, hi],
+            "nees_time_fraction_in_bounds": float(np.mean((per_time >= lo) & (per_time <= hi))),
+            "fraction_in_view_mean": float(np.mean([r.fraction_in_view for r in rs])),
+            "fraction_in_view_min": float(np.min([r.fraction_in_view for r in rs])),
+            "rejected_fraction_mean": float(np.mean([r.rejected_fraction for r in rs])),
+            "position_error_m_mean": float(np.mean(np.hypot(*(mean[:, :2] - truth[:, :2]).T))),
+        })
+        rows.append({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                     for k, v in row.items()})
+    return rows
+
+
+def fig5(runs: dict[str, list[FilterRun]], path: Path) -> None:
+    """Fig. 5-style figure for seed 0: estimated vs true track per filter, errors over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = list(runs)
+    fig, axes = plt.subplots(2, len(kinds), figsize=(6.5 * len(kinds), 9), squeeze=False)
+    for j, kind in enumerate(kinds):
+        r = runs[kind][0]
+        ax = axes[0, j]
+        ax.plot(r.truth[:, 1], r.truth[:, 0], color="tab:red", lw=2, label="true target")
+        ax.plot(r.mean[:, 1], r.mean[:, 0], color="tab:blue", lw=1, ls="--",
+                label=f"{kind.upper()} estimate")
+        ax.plot(r.uav_track[:, 1], r.uav_track[:, 0], color="0.6", lw=0.8, label="UAV")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("east [m]")
+        ax.set_ylabel("north [m]")
+        ax.set_title(f"{kind.upper()}: target position estimate (seed {r.seed})")
+        ax.legend(fontsize=8)
+        ax = axes[1, j]
+        e = r.mean - r.truth
+        ax.plot(r.t, e[:, 0], label="north [m]")
+        ax.plot(r.t, e[:, 1], label="east [m]")
+        ax.plot(r.t, e[:, 2], label="speed [m/s]")
+        ax.plot(r.t, np.degrees((e[:, 3] + np.pi) % (2 * np.pi) - np.pi) / 10,
+                label="heading [deg/10]")
+        ax.set_xlabel("time [s]")
+        ax.set_title(f"{kind.upper()}: estimation error")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
