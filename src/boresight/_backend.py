@@ -76,7 +76,7 @@ def matrix(rows: list[list[Any]]) -> Any:
 
 
 def matvec(R: Any, v: Any) -> Any:
-    """R @ v for a matrix from :func:`matrix` and a vector from :func:`vector` (batched numpy ok)."""
+    """R @ v for a :func:`matrix` and a :func:`vector` (batched numpy arrays too)."""
     if is_symbolic(R, v):
         return _ca.mtimes(R, v)
     R = np.asarray(R)

@@ -22,7 +22,8 @@ from boresight.frames import R_bv, euler_rates
 
 __all__ = [
     "STATE_NAMES", "STATE_UNITS", "AircraftParams", "Envelope", "rigid_body_derivative",
-    "gravity_body", "dynamics", "rk4_step", "airspeed", "angle_of_attack", "sideslip", "ned_velocity",
+    "gravity_body", "dynamics", "rk4_step", "airspeed", "angle_of_attack", "sideslip",
+    "ned_velocity",
 ]
 
 STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r")

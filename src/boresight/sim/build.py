@@ -14,8 +14,8 @@ from boresight.aircraft import AircraftParams, Envelope
 from boresight.camera import Camera
 from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.sim.closed_loop import Setup, initial_state
-from boresight.sim.sensing import Occlusion, Sensing
 from boresight.sim.scenario import RecordedTarget, Scenario, WaypointsTarget, builtin_track_path
+from boresight.sim.sensing import Occlusion, Sensing
 from boresight.target import (
     ConstantTurn,
     RandomAgile,

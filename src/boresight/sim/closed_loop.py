@@ -6,9 +6,9 @@ replan period ``T_s``; the camera decides visibility (cone and range) at every p
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
