@@ -48,7 +48,8 @@ def _ax_3d(ax, run: Run) -> None:
 def _ax_top(ax, run: Run) -> None:
     x, tg, gp = run.x, run.target, run.ground
     step = max(1, int(round(0.5 / run.setup.dt)))
-    ok = np.isfinite(gp[::step, 0]) & (run.slant_range[::step] < 3 * run.setup.camera.max_range)
+    reach = np.hypot(gp[::step, 0] - x[::step, 0], gp[::step, 1] - x[::step, 1])
+    ok = np.isfinite(gp[::step, 0]) & (reach < run.setup.camera.max_range)
     ax.plot(gp[::step, 1][ok], gp[::step, 0][ok], "x", color=GROUND, ms=3, alpha=0.6,
             label="optical-axis ground point")
     ax.plot(x[:, 1], x[:, 0], color=UAV, lw=1.2, label="UAV")
@@ -65,6 +66,9 @@ def _ax_top(ax, run: Run) -> None:
 def _ax_distance(ax, run: Run) -> None:
     ax.plot(run.t, run.ground_distance, color=GROUND, lw=1.0)
     _shade_in_view(ax, run)
+    finite = run.ground_distance[np.isfinite(run.ground_distance)]
+    if finite.size:
+        ax.set_ylim(0, min(float(finite.max()), 2 * run.setup.camera.max_range) * 1.05)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("|p_t - p_l| [m]")
     ax.set_title("(c) target to ground-point distance (green: in view)")

@@ -19,9 +19,13 @@ reported in :class:`~boresight.planning.base.SolverStats` with ``fallback=True``
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import subprocess
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -44,8 +48,9 @@ from boresight.target import TargetState
 __all__ = ["MPCSettings", "MPCPlanner"]
 
 _X_SCALE = np.array([100.0, 100.0, 100.0, 20.0, 5.0, 5.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
-_N_PATH = 10  # envelope rows per checked point
+_N_INTERIOR, _N_END = 6, 4  # envelope rows per sub-step inside a node / at a node end
 _NP = 12 + 5 + 2 + 6  # parameters: x0, target (n, e, d, vn, ve), dt, tau, u_prev
+_NY = 36  # node-function variables: z_{k-1}, v_{k-1}, v_k, z_k
 
 
 @dataclass(frozen=True)
@@ -64,8 +69,8 @@ class MPCSettings:
     bank_guesses : constant-bank autopilot rollouts used as extra initial guesses [rad].
     max_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy : IPOPT options.
     max_solve_time_s : IPOPT wall-time cap per solve.
-    structure : "sx" (one expanded SX graph) or "mx" (the node function mapped over the nodes).
-    jit, jit_flags : compile the node function and its derivatives with gcc (``structure="mx"``).
+    node_growth : ratio of successive node lengths (1: uniform; > 1: fine nodes first).
+    jit, jit_flags : compile the node function and its derivatives with gcc (cached on disk).
     mu_init_warm : IPOPT's initial barrier parameter for warm-started solves.
     min_shift_horizon_s : shortest remainder of the previous plan usable as a fallback.
     """
@@ -93,7 +98,7 @@ class MPCSettings:
     hessian: str = "exact"
     mu_strategy: str = "monotone"
     max_solve_time_s: float = 0.15
-    structure: str = "sx"
+    node_growth: float = 1.0
     jit: bool = False
     jit_flags: str = "-O1"
     mu_init_warm: float = 1e-3
@@ -134,97 +139,144 @@ class MPCPlanner:
         self.reset()
 
     # --- NLP construction -----------------------------------------------------------------
-    def _path(self, x: Any) -> Any:
-        """Envelope rows of one state (bounds in ``self._lbp`` / ``self._ubp``)."""
+    def _path(self, x: Any, interior: bool) -> Any:
+        """Envelope rows of one state: airspeed^2, two alpha rows, beta (all points) and, at
+        sub-steps inside a node, roll and pitch (at the node ends these and the rates and
+        altitude are plain variable bounds). Bounds from :meth:`_path_bounds`."""
         u, v, w = x[3], x[4], x[5]
         va2 = u**2 + v**2 + w**2
         e, s = self.env, self.s
         ta_max = math.tan(e.alpha_max - s.margin_angle)
         ta_min = math.tan(e.alpha_min + s.margin_angle)
         sb2 = math.sin(e.beta_max - s.margin_angle) ** 2
-        return ca.vertcat(va2, w - u * ta_max, w - u * ta_min, v**2 - sb2 * va2,
-                          x[6], x[7], x[9], x[10], x[11], -x[2])
+        rows = [va2, w - u * ta_max, w - u * ta_min, v**2 - sb2 * va2]
+        if interior:
+            rows += [x[6], x[7]]
+        return ca.vertcat(*rows)
 
-    def _path_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def _path_bounds(self, interior: bool) -> tuple[np.ndarray, np.ndarray]:
+        e, s = self.env, self.s
+        ma, inf = s.margin_angle, np.inf
+        lb = [(e.airspeed_min + s.margin_airspeed) ** 2, -inf, 0.0, -inf]
+        ub = [(e.airspeed_max - s.margin_airspeed) ** 2, 0.0, inf, 0.0]
+        if interior:
+            lb += [-(e.roll_max - ma), -(e.pitch_max - ma)]
+            ub += [e.roll_max - ma, e.pitch_max - ma]
+        return np.array(lb), np.array(ub)
+
+    def _state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Scaled bounds of the node states (roll, pitch, body rates, altitude)."""
         e, s = self.env, self.s
         ma = s.margin_angle
-        inf = np.inf
-        lb = [(e.airspeed_min + s.margin_airspeed) ** 2, -inf, 0.0, -inf,
-              -(e.roll_max - ma), -(e.pitch_max - ma), -(e.p_max - ma), -(e.q_max - ma),
-              -(e.r_max - ma), e.altitude_min + s.margin_altitude]
-        ub = [(e.airspeed_max - s.margin_airspeed) ** 2, 0.0, inf, 0.0,
-              e.roll_max - ma, e.pitch_max - ma, e.p_max - ma, e.q_max - ma, e.r_max - ma,
-              e.altitude_max - s.margin_altitude]
-        return np.array(lb), np.array(ub)
+        lb, ub = np.full(12, -np.inf), np.full(12, np.inf)
+        ub[6:8] = [e.roll_max - ma, e.pitch_max - ma]
+        ub[9:12] = [e.p_max - ma, e.q_max - ma, e.r_max - ma]
+        lb[6:8], lb[9:12] = -ub[6:8], -ub[9:12]
+        lb[2] = -(e.altitude_max - s.margin_altitude)
+        ub[2] = -(e.altitude_min + s.margin_altitude)
+        lb[3] = 1.0  # forward flight (alpha rows also keep u > 0)
+        return lb / _X_SCALE, ub / _X_SCALE
 
     def _node_function(self) -> ca.Function:
         """One shooting interval as an SX function (the NLP calls it N times).
 
-        Inputs: previous node state and control (scaled), the node's end state (scaled), the
-        parameter vector and the node index. Outputs: ``[defect (12); envelope rows at every
-        sub-step (10 M)]`` and the node's running cost.
+        Inputs: ``y = (z_{k-1}, v_{k-1}, v_k, z_k)`` (scaled previous node state and control,
+        this node's control and end state; 36), the parameters, the node's start time and
+        length in units of ``dt``, and a 0/1 flag for the last node. Outputs:
+        ``[defect (12); envelope rows at every sub-step (10 M)]`` and the node's cost (running
+        reward and penalties, input-change penalty, terminal terms on the last node).
         """
         s, cam = self.s, self.camera
         M = s.substeps
         xs, us = ca.DM(_X_SCALE), ca.DM(self._u_scale)
-        zp, v, z = ca.SX.sym("zp", 12), ca.SX.sym("v", 6), ca.SX.sym("z", 12)
-        P, kk = ca.SX.sym("p", _NP), ca.SX.sym("k")
+        y = ca.SX.sym("y", _NY)
+        zp, vp, v, z = y[0:12], y[12:18], y[18:24], y[24:36]
+        P, t_start, t_len, last = ca.SX.sym("p", _NP), ca.SX.sym("ts"), ca.SX.sym("tl"), \
+            ca.SX.sym("last")
         tg, dt, tau = P[12:17], P[17], P[18]
-        h = dt / M
+        h = dt * t_len / M
         uk = v * us
         xk = zp * xs
-        rows, cost = [], 0
+        wt = s.weights
+
+        def target_at(tj: Any) -> Any:
+            return ca.vertcat(tg[0] + tg[3] * tj, tg[1] + tg[4] * tj, tg[2])
+
+        rows, cost = [], s.w_du * ca.sumsqr(v - vp)
         for j in range(M):
             xk = rk4_step(xk, uk, self.params, h)
             xe = z * xs if j == M - 1 else xk
-            tj = (kk * M + j + 1) * h
-            p_t = ca.vertcat(tg[0] + tg[3] * tj, tg[1] + tg[4] * tj, tg[2])
-            r = stage_reward(xe, p_t, elevation=cam.elevation, azimuth=cam.azimuth,
-                             fov=cam.fov, max_range=cam.max_range, method=s.method,
-                             tau=tau, weights=s.weights, d0=s.d0)
+            r = stage_reward(xe, target_at(dt * t_start + (j + 1) * h),
+                             elevation=cam.elevation, azimuth=cam.azimuth, fov=cam.fov,
+                             max_range=cam.max_range, method=s.method, tau=tau, weights=wt,
+                             d0=s.d0)
             cost = cost - h * r + h * s.w_rates * ca.sumsqr(xe[9:12]) \
                 + h * s.w_vw * (xe[4] ** 2 + xe[5] ** 2)
-            rows.append(self._path(xe))
+            rows.append(self._path(xe, interior=j < M - 1))
+        xN, p_tN = z * xs, target_at(dt * (t_start + t_len))
+        r_soft = 0.8 * cam.max_range if math.isfinite(cam.max_range) else 1e4
+        cost = cost + last * (
+            -wt.terminal_cos_xi * cos_xi_state(xN, p_tN, cam.elevation, cam.azimuth)
+            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), r_soft))
         g = ca.vertcat(z - xk / xs, *rows)   # shooting defect (scaled), then envelope rows
-        opts: dict[str, Any] = {}
-        if s.jit:
-            opts = {"jit": True, "compiler": "shell",
-                    "jit_options": {"flags": [s.jit_flags], "verbose": False}}
-        return ca.Function("mpc_node", [zp, v, z, P, kk], [g, cost], opts)
+        return ca.Function("mpc_node", [y, P, t_start, t_len, last], [g, cost])
+
+    def _node_times(self) -> tuple[np.ndarray, np.ndarray]:
+        """Node start times and lengths in units of ``dt = T_hor / N`` (they sum to N)."""
+        N, gr = self.s.nodes, self.s.node_growth
+        lens = gr ** np.arange(N)
+        lens = lens * N / lens.sum()
+        return np.concatenate([[0.0], np.cumsum(lens)[:-1]]), lens
 
     def _build(self) -> None:
-        s, cam = self.s, self.camera
+        s = self.s
         N, M = s.nodes, s.substeps
-        F = self._node_function()
-        sym = ca.SX if s.structure == "sx" else ca.MX
-        P = sym.sym("p", _NP)
-        W = sym.sym("w", 18 * N)
+        self._nw = 18 * N
+        self._g_block = 12 + _N_INTERIOR * (M - 1) + _N_END
+        Fn = self._node_function()
+        y, P, ts, tl, last = [Fn.sx_in(i) for i in range(5)]
+        g_n, c_n = Fn(y, P, ts, tl, last)
+        lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g_n.numel())
+        Jg_n = ca.jacobian(g_n, y)
+        H_n = ca.tril(ca.hessian(lam_f * c_n + ca.dot(lam_g, g_n), y)[0])
+        Fj = ca.Function("mpc_node_jac", [y, P, ts, tl, last], [Jg_n])
+        Fgr = ca.Function("mpc_node_grad", [y, P, ts, tl, last], [ca.gradient(c_n, y)])
+        Fh = ca.Function("mpc_node_hess", [y, P, ts, tl, last, lam_f, lam_g], [H_n])
+        if s.jit:
+            Fn, Fj, Fgr, Fh = _compile([Fn, Fj, Fgr, Fh], s.jit_flags)
+        # --- outer (MX) assembly over the nodes --------------------------------------------
+        W, Pm = ca.MX.sym("x", self._nw), ca.MX.sym("p", _NP)
+        Lf, Lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self._g_block * N)
         blk = ca.reshape(W, 18, N)
         Z, V = blk[0:12, :], blk[12:18, :]
-        x0s = P[0:12] / ca.DM(_X_SCALE)
-        u_prev = P[19:25] / ca.DM(self._u_scale)
-        Zp = ca.horzcat(x0s, Z[:, 0:N - 1])
-        if s.structure == "sx":
-            outs = [F(Zp[:, k], V[:, k], Z[:, k], P, k) for k in range(N)]
-            G = ca.horzcat(*[o[0] for o in outs])
-            J = ca.sum1(ca.vertcat(*[o[1] for o in outs]))
-        else:
-            Fm = F.map(N, "serial")
-            G, C = Fm(Zp, V, Z, ca.repmat(P, 1, N), ca.DM(np.arange(N)).T)
-            J = ca.sum2(C)
-        dU = V - ca.horzcat(u_prev, V[:, 0:N - 1])
-        J = J + s.w_du * ca.sumsqr(dU)
-        xN = Z[:, N - 1] * ca.DM(_X_SCALE)
-        tg, tN = P[12:17], N * P[17]
-        p_tN = ca.vertcat(tg[0] + tg[3] * tN, tg[1] + tg[4] * tN, tg[2])
-        wt = s.weights
-        r_soft = 0.8 * cam.max_range if math.isfinite(cam.max_range) else 1e4
-        J = J - wt.terminal_cos_xi * cos_xi_state(xN, p_tN, cam.elevation, cam.azimuth) \
-            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), r_soft)
-        self._nw = 18 * N
-        self._g_block = 12 + _N_PATH * M
+        x0s, ups = Pm[0:12] / ca.DM(_X_SCALE), Pm[19:25] / ca.DM(self._u_scale)
+        Y = ca.vertcat(ca.horzcat(x0s, Z[:, 0:N - 1]), ca.horzcat(ups, V[:, 0:N - 1]), V, Z)
+        t_s, t_l = self._node_times()
+        node_args = [Y, ca.repmat(Pm, 1, N), ca.DM(t_s).T, ca.DM(t_l).T,
+                     ca.DM(np.r_[np.zeros(N - 1), 1.0]).T]
+        G, C = Fn.map(N, "serial")(*node_args)
+        f_expr, g_expr = ca.sum2(C), ca.vec(G)
+        Jb = Fj.map(N, "serial")(*node_args)
+        gb = Fgr.map(N, "serial")(*node_args)
+        Hb = Fh.map(N, "serial")(*node_args, ca.repmat(Lf, 1, N),
+                                 ca.reshape(Lg, self._g_block, N))
+        # local variable index -> global index (-1: a parameter, x0 or u_prev of node 0)
+        gidx = np.empty((N, _NY), dtype=int)
+        for k in range(N):
+            prev = np.r_[18 * (k - 1) + np.arange(12), 18 * (k - 1) + 12 + np.arange(6)]
+            gidx[k] = np.r_[prev if k > 0 else -np.ones(18, dtype=int),
+                            18 * k + 12 + np.arange(6), 18 * k + np.arange(12)]
+        grad = _scatter(gb, gidx, None, self._nw, 1, sym=False)
+        jac = _scatter(Jb, gidx, self._g_block, self._g_block * N, self._nw, sym=False)
+        hess = _scatter(Hb, gidx, None, self._nw, self._nw, sym=True)
+        grad_f = ca.Function("nlp_grad_f", [W, Pm], [f_expr, ca.densify(grad)],
+                             ["x", "p"], ["f", "grad_f_x"])
+        jac_g = ca.Function("nlp_jac_g", [W, Pm], [g_expr, jac], ["x", "p"], ["g", "jac_g_x"])
+        hess_l = ca.Function("nlp_hess_l", [W, Pm, Lf, Lg], [hess],
+                             ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         opts: dict[str, Any] = {
-            "print_time": False,
+            "print_time": False, "grad_f": grad_f, "jac_g": jac_g, "calc_lam_p": False,
+            "no_nlp_grad": True,
             "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_iter, "ipopt.tol": s.tol,
             "ipopt.acceptable_tol": s.acceptable_tol,
@@ -234,22 +286,24 @@ class MPCPlanner:
             "ipopt.max_wall_time": s.max_solve_time_s,
             "ipopt.linear_solver": "mumps",
         }
-        if s.structure == "sx":
-            opts["expand"] = True
-        nlp = {"x": W, "p": P, "f": J, "g": ca.vec(G)}
+        if s.hessian == "exact":
+            opts["hess_lag"] = hess_l
+        nlp = {"x": W, "p": Pm, "f": f_expr, "g": g_expr}
         warm = dict(opts)
         warm.update({"ipopt.warm_start_init_point": "yes",
                      "ipopt.warm_start_bound_push": 1e-6,
                      "ipopt.warm_start_slack_bound_push": 1e-6,
                      "ipopt.warm_start_mult_bound_push": 1e-6,
                      "ipopt.mu_init": s.mu_init_warm})
+        self._nlp, self._opts_cold, self._opts_warm = nlp, opts, warm
         self._solver_cold = ca.nlpsol("mpc_cold", "ipopt", nlp, opts)
         self._solver_warm = ca.nlpsol("mpc_warm", "ipopt", nlp, warm)
-        lbp, ubp = self._path_bounds()
-        self._lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbp, M)]), N)
-        self._ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubp, M)]), N)
-        lbv = np.tile(np.concatenate([np.full(12, -np.inf), self._ubv_u(-1)]), N)
-        ubv = np.tile(np.concatenate([np.full(12, np.inf), self._ubv_u(+1)]), N)
+        (lbi, ubi), (lbe, ube) = self._path_bounds(True), self._path_bounds(False)
+        self._lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
+        self._ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
+        lbz, ubz = self._state_bounds()
+        lbv = np.tile(np.concatenate([lbz, self._ubv_u(-1)]), N)
+        ubv = np.tile(np.concatenate([ubz, self._ubv_u(+1)]), N)
         self._lbw, self._ubw = lbv, ubv
 
     def _ubv_u(self, sign: int) -> np.ndarray:
@@ -418,3 +472,79 @@ class MPCPlanner:
                                       status=f"fallback {self.fallback.name} ({status})",
                                       success=False, fallback=True),
                     info={"fallback": 2.0})
+
+
+# --- assembly and code generation helpers -----------------------------------------------------
+def _scatter(blocks: Any, gidx: np.ndarray, row_block: int | None, nrow: int, ncol: int,
+             sym: bool) -> Any:
+    """Sum per-node sparse blocks (a map output, horizontally stacked) into one sparse matrix.
+
+    ``gidx[k, i]`` is the global variable index of node ``k``'s local variable ``i`` (-1 drops
+    it). Blocks are node Jacobians (rows offset by ``k * row_block``), gradients (one column,
+    ``row_block=None``, ``ncol=1``) or lower-triangular Hessians (``sym=True``: stored upper).
+    """
+    N = gidx.shape[0]
+    sp = blocks.sparsity()
+    nb = sp.nnz() // N
+    r_all, c_all = np.array(sp.get_triplet())
+    r_loc, c_loc = r_all[:nb], c_all[:nb]
+    rows, cols, src = [], [], []
+    for k in range(N):
+        if sym:                         # Hessian: both local indices are variables
+            a, b = gidx[k, r_loc], gidx[k, c_loc]
+            keep = (a >= 0) & (b >= 0)
+            rr, cc = np.minimum(a, b)[keep], np.maximum(a, b)[keep]
+        elif ncol == 1:                 # gradient: rows are variables
+            a = gidx[k, r_loc]
+            keep = a >= 0
+            rr, cc = a[keep], np.zeros(int(keep.sum()), dtype=int)
+        else:                           # Jacobian: rows are constraints, columns variables
+            b = gidx[k, c_loc]
+            keep = b >= 0
+            rr, cc = (k * row_block + r_loc)[keep], b[keep]
+        rows.append(rr)
+        cols.append(cc)
+        src.append(k * nb + np.nonzero(keep)[0])
+    rows, cols, src = np.concatenate(rows), np.concatenate(cols), np.concatenate(src)
+    keys = cols.astype(np.int64) * nrow + rows
+    uniq, dest = np.unique(keys, return_inverse=True)
+    sp_out = ca.Sparsity.triplet(nrow, ncol, (uniq % nrow).tolist(), (uniq // nrow).tolist())
+    A = ca.DM(ca.Sparsity.triplet(len(uniq), sp.nnz(), dest.tolist(), src.tolist()), 1.0)
+    nz = ca.sparsity_cast(blocks, ca.Sparsity.dense(sp.nnz(), 1))
+    return ca.sparsity_cast(ca.mtimes(A, nz), sp_out)
+
+
+def _cache_dir() -> Path:
+    d = Path(os.environ.get("BORESIGHT_CACHE_DIR",
+                            Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+                            / "boresight" / "casadi"))
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def _compile(funcs: list[ca.Function], flags: str) -> list[ca.Function]:
+    """C code of each function compiled with gcc (in parallel) into a content-addressed cache;
+    the VM functions are returned unchanged if compilation fails."""
+    try:
+        jobs, out = [], []
+        for f in funcs:
+            cg = ca.CodeGenerator(f.name() + ".c", {"with_header": False})
+            cg.add(f)
+            code = cg.dump()
+            key = hashlib.sha1((code + flags + ca.__version__).encode()).hexdigest()[:16]
+            so = _cache_dir() / f"{f.name()}_{key}.so"
+            if not so.exists():
+                c_path = so.with_suffix(".c")
+                c_path.write_text(code)
+                tmp = so.with_suffix(f".{os.getpid()}.tmp")
+                jobs.append((subprocess.Popen(["gcc", *flags.split(), "-fPIC", "-shared",
+                                               str(c_path), "-o", str(tmp), "-lm"]), tmp, so))
+            out.append((f.name(), so))
+        for proc, tmp, so in jobs:
+            if proc.wait() != 0:
+                raise RuntimeError("gcc failed")
+            os.replace(tmp, so)
+            so.with_suffix(".c").unlink(missing_ok=True)
+        return [ca.external(name, str(so)) for name, so in out]
+    except Exception:  # noqa: BLE001 - fall back to the CasADi virtual machine
+        return funcs

@@ -14,7 +14,7 @@ from boresight.aircraft import AircraftParams, Envelope
 from boresight.camera import Camera
 from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.sim.closed_loop import Setup, initial_state
-from boresight.sim.scenario import RecordedTarget, Scenario, WaypointsTarget, builtin_track_path
+from boresight.sim.scenario import RecordedTarget, Scenario, WaypointsTarget, recorded_track
 from boresight.sim.sensing import Occlusion, Sensing
 from boresight.target import (
     ConstantTurn,
@@ -65,9 +65,7 @@ def build_target(sc: Scenario, rng: np.random.Generator) -> TargetMotion:
         t = np.r_[0.0, np.cumsum(seg)] / tg.speed_mps
         return RecordedTrack(t, pts[:, 0], pts[:, 1])
     if isinstance(tg, RecordedTarget):
-        path = (builtin_track_path(tg.path.removeprefix("builtin:"))
-                if tg.path.startswith("builtin:") else tg.path)
-        return RecordedTrack.from_csv(path)
+        return recorded_track(tg)
     common = dict(north0=tg.north_m, east0=tg.east_m, speed=tg.speed_mps,
                   heading=rad(tg.heading_deg))
     match tg.kind:

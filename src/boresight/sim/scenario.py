@@ -148,9 +148,16 @@ class StopAndGoTarget(_TargetBase):
 
 class RecordedTarget(_Model):
     kind: Literal["recorded"]
-    path: str = Field(..., min_length=1, description="CSV with columns t, north, east[, down]; "
-                      "relative paths are resolved against the scenario file, 'builtin:NAME' "
-                      "names a track shipped with boresight.")
+    path: str = Field(..., min_length=1, description="CSV with columns t, north, east[, down] "
+                      "(format csv) or AIS reports (format ais); relative paths are resolved "
+                      "against the scenario file; 'builtin:sample_track' is a car track "
+                      "shipped with boresight, 'builtin:ais-nyharbor' real New York Harbor "
+                      "ship traffic (needs the 'ais' extra).")
+    format: Literal["csv", "ais"] = Field("csv", description="csv: t, north, east[, down]; "
+                                          "ais: BaseDateTime, LAT, LON, MMSI, ... reports.")
+    mmsi: int | None = Field(None, ge=0, description="AIS vessel; None: the one that travels "
+                             "farthest.")
+    start_s: float = Field(0.0, ge=0, description="Skip this much of the recorded track.")
 
 
 class WaypointsTarget(_Model):
@@ -397,27 +404,39 @@ def builtin_track_path(name: str) -> Path:
     return Path(str(ref))
 
 
-def _resolve_track(sc: Scenario, base: Path | None, label: str) -> Scenario:
-    from boresight.target import RecordedTrack, TrackFileError
+def recorded_track(spec: RecordedTarget):
+    """Load a recorded target (a :class:`~boresight.target.RecordedTrack` starting at t = 0)."""
+    from boresight.target import RecordedTrack
+    from boresight.target.ais import ais_track, builtin_ais_path
 
-    raw = sc.target.path
-    if raw.startswith("builtin:"):
-        path = builtin_track_path(raw.removeprefix("builtin:"))
-    else:
-        path = Path(raw)
+    raw = spec.path
+    if spec.format == "ais":
+        path = builtin_ais_path(raw.removeprefix("builtin:")) if raw.startswith("builtin:") \
+            else Path(raw)
+        return ais_track(path, spec.mmsi, spec.start_s)
+    path = builtin_track_path(raw.removeprefix("builtin:")) if raw.startswith("builtin:") \
+        else Path(raw)
+    track = RecordedTrack.from_csv(path)
+    return track.trimmed(spec.start_s) if spec.start_s > 0 or track.t0 != 0.0 else track
+
+
+def _resolve_track(sc: Scenario, base: Path | None, label: str) -> Scenario:
+    from boresight.target import TrackFileError
+
+    spec = sc.target
+    if not spec.path.startswith("builtin:"):
+        path = Path(spec.path)
         if not path.is_absolute() and base is not None:
             path = base / path
+        spec = spec.model_copy(update={"path": str(path.resolve())})
     try:
-        track = RecordedTrack.from_csv(path)
-    except TrackFileError as exc:
+        track = recorded_track(spec)
+    except (TrackFileError, ValueError) as exc:
         raise ScenarioError(f"scenario {label!r}: target.path: {exc}") from None
     if track.duration < sc.duration_s:
         raise ScenarioError(f"scenario {label!r}: target.path: the track lasts "
                             f"{track.duration:.1f} s, shorter than duration_s = {sc.duration_s}")
-    if raw.startswith("builtin:"):
-        return sc
-    target = sc.target.model_copy(update={"path": str(path.resolve())})
-    return sc.model_copy(update={"target": target})
+    return sc.model_copy(update={"target": spec})
 
 
 def deg(x: float) -> float:

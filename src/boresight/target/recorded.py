@@ -222,6 +222,14 @@ class RecordedTrack(TargetMotion):
         cols = _read_csv(Path(path))
         return cls(cols["t"], cols["north"], cols["east"], cols.get("down"))
 
+    def trimmed(self, start_s: float) -> RecordedTrack:
+        """The part from ``t0 + start_s`` on, re-timed to start at t = 0."""
+        keep = self._t >= self._t[0] + start_s - 1e-9
+        if keep.sum() < 2:
+            raise TrackFileError(f"track: fewer than 2 samples after start_s = {start_s}")
+        t = self._t[keep]
+        return RecordedTrack(t - t[0], self._n[keep], self._e[keep], self._d[keep])
+
     @classmethod
     def sample(cls) -> RecordedTrack:
         """The bundled example car track (``data/sample_track.csv``, 0-120 s every 2 s)."""
