@@ -34,6 +34,9 @@ def run(
         "--json", help="Print only the metrics object (JSON) on stdout.")] = False,
     figures: Annotated[bool, typer.Option(
         "--figures/--no-figures", help="Write PNG figures into the run folder.")] = True,
+    animate: Annotated[bool, typer.Option(
+        "--animate", help="Also write animation.gif (top view with the camera footprint).")
+    ] = False,
 ) -> None:
     """Run one closed-loop scenario and write a run folder."""
     from boresight.sim.scenario import ScenarioError, load_scenario
@@ -61,7 +64,15 @@ def run(
             task = prog.add_task("run", total=sc.duration_s)
             result = simulate(setup, progress=lambda t: prog.update(task, completed=t))
         metrics = compute_metrics(result)
-        write_run(out_dir, result, metrics, sc.to_yaml(), run_figures if figures else None)
+        def draw(r, folder):
+            paths = run_figures(r, folder) if figures else []
+            if animate:
+                from boresight.animation import animate_run
+
+                paths.append(animate_run(r, folder / "animation.gif"))
+            return paths
+
+        write_run(out_dir, result, metrics, sc.to_yaml(), draw)
     except (OSError, ValueError, FloatingPointError) as exc:
         _fail(f"run '{sc.name}' failed, nothing written: {exc}", code=1)
     if as_json:

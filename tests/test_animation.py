@@ -1,0 +1,34 @@
+import math
+
+import numpy as np
+import pytest
+
+from boresight.animation import animate_run, footprint
+from boresight.sim.build import build_setup
+from boresight.sim.closed_loop import simulate
+from boresight.sim.scenario import load_scenario
+
+
+def test_footprint_of_level_down_looking_camera_is_a_circle():
+    poly = footprint(np.array([10.0, 20.0, -100.0]), np.zeros(3), math.pi / 2, 0.0,
+                     math.radians(60), 1e4)
+    r = np.hypot(poly[:, 0] - 10.0, poly[:, 1] - 20.0)
+    np.testing.assert_allclose(r, 100.0 * math.tan(math.radians(30)), rtol=1e-9)
+
+
+def test_footprint_is_cut_at_the_detection_range():
+    # side-looking camera: the upper edge of the cone points above the horizon
+    poly = footprint(np.array([0.0, 0.0, -100.0]), np.zeros(3), math.radians(20),
+                     math.pi / 2, math.radians(60), 500.0)
+    d = np.hypot(poly[:, 0], poly[:, 1])
+    assert d.max() <= 500.0 + 1e-9
+    assert np.all(poly[:, 1] > 0)   # everything lies to the right (east when heading north)
+
+
+def test_animation_is_written(tmp_path):
+    run = simulate(build_setup(load_scenario("side-orbit", ["duration_s=4"])))
+    p = animate_run(run, tmp_path / "a.gif")
+    from PIL import Image
+
+    with Image.open(p) as im:
+        assert im.n_frames == pytest.approx(9, abs=1)
