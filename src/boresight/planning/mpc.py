@@ -65,21 +65,28 @@ class MPCSettings:
     w_rates, w_du, w_vw : penalties on body rates, on input changes (scaled) and on v, w.
     margin_angle, margin_airspeed, margin_altitude : tightening of the envelope limits.
     moment_fraction : fraction of the envelope's moment bounds the planner may use.
-    multistart : "auto" (first call and target out of view), "always" or "never".
+    multistart : initial guesses for cold solves (first call, after a fallback to the
+        ``fallback`` planner): "first" (all ``bank_guesses`` then), "lost" (also when the target is
+        out of view, at most every ``lost_multistart_period_s``), "always" or "never" (one guess).
     bank_guesses : constant-bank autopilot rollouts used as extra initial guesses [rad].
-    max_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy : IPOPT options.
-    max_solve_time_s : IPOPT wall-time cap per solve.
+    max_iter, max_cold_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy :
+        IPOPT options (``max_iter`` for warm-started, ``max_cold_iter`` for cold solves).
+    max_solve_time_s, max_cold_solve_time_s : IPOPT wall-time caps of warm / cold solves.
     node_growth : ratio of successive node lengths (1: uniform; > 1: fine nodes first).
     jit, jit_flags : compile the node function and its derivatives with gcc (cached on disk).
     mu_init_warm : IPOPT's initial barrier parameter for warm-started solves.
-    min_shift_horizon_s : shortest remainder of the previous plan usable as a fallback.
+    min_shift_horizon_s, max_open_loop_s : the shifted previous plan is a fallback only while
+        it has this much horizon left and the last successful solve is at most this old.
+    accept_violation : largest (scaled) constraint violation at which an iterate stopped by the
+        iteration or time cap is still used as the plan; ``keep_violation``: below it a failed
+        iterate is still the next warm start (the shifted previous plan is flown meanwhile).
     """
 
     nodes: int = 20
     substeps: int = 4
     method: int = 1
     weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
-    tau: float = 0.02
+    tau: float = 0.05
     tau_cold: float = 0.05
     d0: float = 30.0
     w_rates: float = 0.05
@@ -89,20 +96,26 @@ class MPCSettings:
     margin_airspeed: float = 0.5
     margin_altitude: float = 2.0
     moment_fraction: float = 0.5
-    multistart: str = "auto"
+    multistart: str = "first"
     bank_guesses: tuple[float, ...] = (0.0, math.radians(35.0), -math.radians(35.0))
     max_iter: int = 60
+    max_cold_iter: int = 300
     tol: float = 1e-4
     acceptable_tol: float = 1e-2
     acceptable_iter: int = 3
     hessian: str = "exact"
     mu_strategy: str = "monotone"
-    max_solve_time_s: float = 0.15
+    max_solve_time_s: float = 0.06
+    max_cold_solve_time_s: float = 1.0
+    lost_multistart_period_s: float = 5.0
     node_growth: float = 1.0
-    jit: bool = False
+    jit: bool = True
     jit_flags: str = "-O1"
     mu_init_warm: float = 1e-3
     min_shift_horizon_s: float = 2.0
+    max_open_loop_s: float = 3.0
+    accept_violation: float = 5e-3
+    keep_violation: float = 0.1
 
 
 @dataclass
@@ -278,12 +291,12 @@ class MPCPlanner:
             "print_time": False, "grad_f": grad_f, "jac_g": jac_g, "calc_lam_p": False,
             "no_nlp_grad": True,
             "ipopt.print_level": 0, "ipopt.sb": "yes",
-            "ipopt.max_iter": s.max_iter, "ipopt.tol": s.tol,
+            "ipopt.max_iter": s.max_cold_iter, "ipopt.tol": s.tol,
             "ipopt.acceptable_tol": s.acceptable_tol,
             "ipopt.acceptable_iter": s.acceptable_iter,
             "ipopt.hessian_approximation": s.hessian,
             "ipopt.mu_strategy": s.mu_strategy,
-            "ipopt.max_wall_time": s.max_solve_time_s,
+            "ipopt.max_wall_time": s.max_cold_solve_time_s,
             "ipopt.linear_solver": "mumps",
         }
         if s.hessian == "exact":
@@ -294,7 +307,9 @@ class MPCPlanner:
                      "ipopt.warm_start_bound_push": 1e-6,
                      "ipopt.warm_start_slack_bound_push": 1e-6,
                      "ipopt.warm_start_mult_bound_push": 1e-6,
-                     "ipopt.mu_init": s.mu_init_warm})
+                     "ipopt.mu_init": s.mu_init_warm,
+                     "ipopt.max_wall_time": s.max_solve_time_s,
+                     "ipopt.max_iter": s.max_iter})
         self._nlp, self._opts_cold, self._opts_warm = nlp, opts, warm
         self._solver_cold = ca.nlpsol("mpc_cold", "ipopt", nlp, opts)
         self._solver_warm = ca.nlpsol("mpc_warm", "ipopt", nlp, warm)
@@ -320,6 +335,8 @@ class MPCPlanner:
         self._prev: _Solution | None = None
         self._prev_plan: Plan | None = None
         self._u_last = np.zeros(6)
+        self._t_multistart = -math.inf
+        self._t_solved = -math.inf
         self.horizon_policy.reset()
 
     def _unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -388,11 +405,12 @@ class MPCPlanner:
         g = np.asarray(r["g"]).ravel()
         viol = float(np.max(np.maximum(self._lbg - g, 0) + np.maximum(g - self._ubg, 0)))
         ok = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or (
-            viol < 1e-4 and st["return_status"] in ("Maximum_Iterations_Exceeded",
-                                                    "Maximum_WallTime_Exceeded"))
+            viol < self.s.accept_violation and st["return_status"] in (
+                "Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded"))
+        status = st["return_status"] if ok else f"{st['return_status']} (viol {viol:.1e})"
         return {"w": np.asarray(r["x"]).ravel(), "f": float(r["f"]), "ok": ok, "viol": viol,
                 "lam_x": np.asarray(r["lam_x"]).ravel(), "lam_g": np.asarray(r["lam_g"]).ravel(),
-                "status": st["return_status"], "iter": int(st["iter_count"]), "stats": st}
+                "status": status, "iter": int(st["iter_count"]), "stats": st}
 
     # --- Planner protocol ---------------------------------------------------------------------
     def plan(self, t: float, own_state: np.ndarray, target: TargetState) -> Plan:
@@ -405,7 +423,7 @@ class MPCPlanner:
         if self._prev_plan is not None:
             self._u_last = np.asarray(self._prev_plan.control(t - 1e-6, x0), dtype=float)
         results: list[dict[str, Any]] = []
-        iters = 0
+        iters, warm_status = 0, "none"
         try:
             warm = self._shifted(t, dt, x0)
             if warm is not None:
@@ -413,22 +431,11 @@ class MPCPlanner:
                                 warm.lam_x, warm.lam_g)
                 iters += r["iter"]
                 results.append(r)
-            if s.multistart == "always" or (s.multistart == "auto" and (warm is None or not seen)):
-                va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
-                                   self.env.airspeed_max - 2))
-                p_cold = self._params(x0, target, t, dt, s.tau_cold)
-                for bank in s.bank_guesses:
-                    r = self._solve(self._solver_cold, self._rollout(x0, dt, bank, va, 0.0),
-                                    p_cold, None, None)
-                    iters += r["iter"]
-                    if r["ok"]:  # polish with the sharp visibility
-                        r2 = self._solve(self._solver_warm, r["w"],
-                                         self._params(x0, target, t, dt, s.tau),
-                                         r["lam_x"], r["lam_g"])
-                        iters += r2["iter"]
-                        if r2["ok"]:
-                            r = r2
-                    results.append(r)
+                warm_status = r["status"]
+            lost = (not seen and t - self._t_multistart >= s.lost_multistart_period_s)
+            if warm is None or s.multistart == "always" or (s.multistart == "lost" and lost):
+                self._t_multistart = t
+                iters += self._multistart(x0, target, t, dt, results)
         except Exception as exc:  # noqa: BLE001 - a planner must never raise
             results.append({"ok": False, "status": f"exception: {exc}", "iter": 0})
         good = [r for r in results if r["ok"]]
@@ -441,23 +448,51 @@ class MPCPlanner:
                         stats=SolverStats(time_s=time.perf_counter() - t_start,
                                           iterations=iters, status=best["status"]),
                         info={"objective": best["f"], "starts": float(len(results)),
+                              "warm_status": warm_status,
                               "seen": float(seen), "max_violation": best["viol"]})
             self._prev_plan = plan
+            self._t_solved = t
             return plan
+        # keep a nearly feasible iterate as the next warm start (it is usually close)
+        near = [r for r in results if "w" in r and np.isfinite(r["viol"])
+                and r["viol"] < s.keep_violation]
+        self._prev = (_Solution(t, dt, near[0]["w"], near[0]["lam_x"], near[0]["lam_g"])
+                      if near else None)
         status = results[-1]["status"] if results else "no solve"
-        return self._fallback_plan(t, x0, target, t_start, iters, status, T)
+        return self._fallback_plan(t, x0, target, t_start, iters, status)
+
+    def _multistart(self, x0: np.ndarray, target: TargetState, t: float, dt: float,
+                    results: list[dict[str, Any]]) -> int:
+        """Cold solves from constant-bank autopilot rollouts (soft tau), each polished with
+        the sharp visibility; appends to ``results`` and returns the iterations used."""
+        s, iters = self.s, 0
+        va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
+                           self.env.airspeed_max - 2))
+        p_cold = self._params(x0, target, t, dt, s.tau_cold)
+        banks = s.bank_guesses if s.multistart != "never" else s.bank_guesses[:1]
+        for bank in banks:
+            r = self._solve(self._solver_cold, self._rollout(x0, dt, bank, va, 0.0), p_cold,
+                            None, None)
+            iters += r["iter"]
+            if r["ok"]:  # polish with the sharp visibility
+                r2 = self._solve(self._solver_warm, r["w"], self._params(x0, target, t, dt, s.tau),
+                                 r["lam_x"], r["lam_g"])
+                iters += r2["iter"]
+                if r2["ok"]:
+                    r = r2
+            results.append(r)
+        return iters
 
     def _fallback_plan(self, t: float, x0: np.ndarray, target: TargetState, t_start: float,
-                       iters: int, status: str, T: float) -> Plan:
+                       iters: int, status: str) -> Plan:
         pp = self._prev_plan
-        self._prev = None
         if pp is not None and pp.controls is not None:
             k0 = int(round((t - pp.t0) / pp.node_dt))
             rest = pp.controls[k0:]
-            if len(rest) * pp.node_dt >= self.s.min_shift_horizon_s:
+            if (len(rest) * pp.node_dt >= self.s.min_shift_horizon_s
+                    and t - self._t_solved <= self.s.max_open_loop_s):
                 t0 = pp.t0 + k0 * pp.node_dt
-                self._prev_plan = None  # use the shifted plan once, then the fallback planner
-                return Plan(t0=t0, horizon_s=len(rest) * pp.node_dt, node_dt=pp.node_dt,
+                self._prev_plan = Plan(t0=t0, horizon_s=len(rest) * pp.node_dt, node_dt=pp.node_dt,
                             controls=rest.copy(),
                             predicted_states=(pp.predicted_states[k0:]
                                               if pp.predicted_states is not None else None),
@@ -465,6 +500,8 @@ class MPCPlanner:
                                               iterations=iters, status=f"shifted ({status})",
                                               success=False, fallback=True),
                             info={"fallback": 1.0})
+                return self._prev_plan
+        self._prev = None  # the fallback flies elsewhere: start afresh next time
         fb = self.fallback.plan(t, x0, target)
         return Plan(t0=fb.t0, horizon_s=fb.horizon_s, node_dt=fb.node_dt, controls=fb.controls,
                     predicted_states=fb.predicted_states, feedback=fb.feedback,

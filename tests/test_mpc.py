@@ -1,0 +1,114 @@
+"""MPC planner: closed loop on a slow target, plan/plant agreement, fallbacks that never raise."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from boresight.aircraft import AircraftParams, Envelope, rk4_step
+from boresight.camera import Camera
+from boresight.planning.horizon import DynamicHorizon, FixedHorizon
+from boresight.planning.mpc import MPCPlanner, MPCSettings
+from boresight.sim.closed_loop import Setup, initial_state, simulate
+from boresight.target import Straight
+
+# small, uncompiled problem so the test builds in about a second
+FAST = MPCSettings(nodes=10, substeps=2, jit=False, max_solve_time_s=1.0,
+                   max_cold_solve_time_s=2.0)
+
+
+@pytest.fixture(scope="module")
+def parts():
+    params, env = AircraftParams.aerosonde(), Envelope()
+    cam = Camera(elevation=math.radians(90.0), fov=math.radians(60.0), max_range=600.0)
+    return params, env, cam
+
+
+def _planner(parts, settings=FAST, horizon=None):
+    params, env, cam = parts
+    return MPCPlanner(params, env, cam, settings, horizon or FixedHorizon(10.0))
+
+
+@pytest.fixture(scope="module")
+def closed_loop_run(parts):
+    params, env, cam = parts
+    planner = _planner(parts)
+    setup = Setup("slow", params, env, cam, Straight(0.0, 0.0, 3.0, 0.0), planner,
+                  initial_state(north=-20.0, east=0.0, altitude=150.0, airspeed=18.0,
+                                heading=0.0), duration=25.0)
+    return simulate(setup)
+
+
+def test_closed_loop_keeps_slow_target_in_view(closed_loop_run):
+    run = closed_loop_run
+    # measured 0.815 for this setup (the baseline pursuit planner gets 0.187)
+    assert np.mean(run.visible) > 0.7
+    stats = run.replans
+    assert len(stats) == 25
+    assert sum(bool(r["fallback"]) for r in stats) <= 2
+    assert all(r["iterations"] >= 0 and r["time_ms"] > 0 for r in stats)
+
+
+def test_closed_loop_respects_envelope(closed_loop_run):
+    run = closed_loop_run
+    ex = run.setup.envelope.excess(run.x.T, run.u[:, :3].T, run.u[:, 3:].T)
+    angles = [k for k in ex if k.endswith("_deg") or k.endswith("_degps")]
+    assert max(ex[k] for k in angles) < 1.0
+    assert ex["airspeed_mps"] < 1.0
+    assert ex["altitude_m"] < 2.0
+    for k in ("fx_N", "fy_N", "fz_N", "l_Nm", "m_Nm", "n_Nm"):
+        assert ex[k] < 1e-6
+
+
+def test_plan_matches_plant(parts):
+    params, env, cam = parts
+    planner = _planner(parts)
+    x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    tgt = Straight(0.0, 0.0, 4.0, 0.0).state(0.0)
+    plan = planner.plan(0.0, x0, tgt)
+    assert not plan.stats.fallback
+    assert plan.controls.shape == (10, 6) and plan.predicted_states.shape == (11, 12)
+    assert plan.stats.iterations > 0 and plan.stats.time_s > 0
+    # fly the plan on the 0.02-s plant for two nodes and compare with the prediction
+    x, t = x0.copy(), 0.0
+    for _ in range(int(round(2 * plan.node_dt / 0.02))):
+        x = rk4_step(x, plan.control(t, x), params, 0.02)
+        t += 0.02
+    err = np.abs(x - plan.predicted_states[2])
+    assert np.max(err[:3]) < 0.5        # metres
+    assert np.max(err[6:9]) < 0.01      # rad
+
+
+def test_fallback_on_solver_failure(parts):
+    # zero iterations and no tolerance for the unconverged initial guess: every solve fails
+    bad = MPCSettings(nodes=10, substeps=2, jit=False, max_iter=0, max_cold_iter=0,
+                      accept_violation=0.0, keep_violation=0.0)
+    planner = _planner(parts, bad)
+    x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    tgt = Straight(0.0, 0.0, 4.0, 0.0).state(0.0)
+    plan = planner.plan(0.0, x0, tgt)
+    assert plan.stats.fallback and not plan.stats.success
+    assert "Maximum_Iterations_Exceeded" in plan.stats.status
+    u = plan.control(0.0, x0)
+    assert u.shape == (6,) and np.all(np.isfinite(u))
+
+
+def test_fallback_on_exception_uses_shifted_plan_then_baseline(parts, monkeypatch):
+    planner = _planner(parts, FAST, DynamicHorizon(t_max=10.0, t_min=6.0))
+    x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    tg = Straight(0.0, 0.0, 4.0, 0.0)
+    first = planner.plan(0.0, x0, tg.state(0.0))
+    assert not first.stats.fallback
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("injected")
+
+    monkeypatch.setattr(planner, "_solve", boom)
+    second = planner.plan(1.0, first.predicted_states[1], tg.state(1.0))
+    assert second.stats.fallback and "shifted" in second.stats.status
+    np.testing.assert_allclose(second.control(1.0, x0), first.controls[1])
+    late = planner.plan(9.0, first.predicted_states[1], tg.state(9.0))   # too old to shift
+    assert late.stats.fallback and "fallback" in late.stats.status
+    assert np.all(np.isfinite(late.control(9.0, first.predicted_states[1])))
