@@ -95,3 +95,31 @@ def test_builtin_scenarios_fly_inside_the_envelope(name):
     m = compute_metrics(run)
     assert m["envelope_ok"], m["envelope_violations"]
     assert np.all(np.isfinite(run.x))
+
+
+def test_lost_filter_is_reinitialised_from_consistent_detections():
+    # a filter cued 300 m off the target gates out every detection; consistent detections
+    # restart it at the back-projected position and the track is recovered
+    sc = load_scenario("side-orbit", ["duration_s=30", "estimator.init_sigma_pos_m=1"])
+    setup = build_setup(sc)
+    est = setup.sensing.estimator
+    m0 = np.array(est.estimate.mean)
+    m0[:2] += [300.0, -200.0]
+    est.reset(m0, np.diag([1.0, 1.0, 0.5, 0.05]), 0.0)
+    run = simulate(setup)
+    f = run.frames
+    assert len(setup.sensing.reinit_times) >= 1
+    err = np.hypot(*(f.mean[:, :2] - f.truth[:, :2]).T)
+    assert err[0] > 300 and np.median(err[-100:]) < 3.0
+    m = compute_metrics(run)
+    assert m["estimation"]["reinitialisations"] == len(setup.sensing.reinit_times)
+
+
+def test_clutter_does_not_reinitialise_a_good_track():
+    sc = load_scenario("side-orbit", ["duration_s=30", "estimator.p_clutter=0.2"])
+    setup = build_setup(sc)
+    run = simulate(setup)
+    m = compute_metrics(run)
+    assert setup.sensing.reinit_times == []
+    assert 0.1 < m["estimation"]["rejected_fraction"] < 0.3
+    assert m["estimation"]["north_error_m"]["mean"] < 3.0

@@ -120,6 +120,7 @@ def estimation_metrics(run: Run) -> dict[str, Any]:
     measured = f.accepted >= 0
     est["rejected_fraction"] = (float(np.mean(f.accepted[measured] == 0))
                                 if measured.any() else 0.0)
+    est["reinitialisations"] = len(run.setup.sensing.reinit_times)
     est["kind"] = type(run.setup.sensing.estimator).__name__.lower()
     out["estimation"] = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                          for k, v in est.items()}

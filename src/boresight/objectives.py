@@ -29,13 +29,14 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from boresight._backend import fabs, is_symbolic, sqrt, tanh
+from boresight._backend import cos, fabs, is_symbolic, sqrt, tanh
 from boresight.camera import optical_axis_ned
 
 __all__ = [
     "ObjectiveWeights", "cos_xi_state", "slant_range", "visibility_exact", "visibility_smooth",
     "range_gate_smooth", "method1_exact", "method1_smooth", "ground_point_sym",
-    "ground_distance_sq", "method2_exact", "method2_smooth", "stage_reward", "range_penalty",
+    "ground_distance_sq", "method2_exact", "method2_smooth", "stage_reward", "stage_terms",
+    "range_penalty", "soft_range",
 ]
 
 
@@ -69,13 +70,17 @@ def visibility_exact(cos_xi: Any, fov: float) -> Any:
 
 
 def visibility_smooth(cos_xi: Any, fov: float, tau: Any) -> Any:
-    """``sigma = 0.5 (1 + tanh((cos xi - cos(mu/2)) / tau))``; tends to eq. 11 as tau -> 0."""
-    return 0.5 * (1.0 + tanh((cos_xi - math.cos(fov / 2.0)) / tau))
+    """``sigma = 0.5 (1 + tanh((cos xi - cos(mu/2)) / tau))``; tends to eq. 11 as tau -> 0.
+
+    ``fov`` and ``tau`` may be CasADi symbols (NLP parameters)."""
+    return 0.5 * (1.0 + tanh((cos_xi - cos(fov / 2.0)) / tau))
 
 
 def range_gate_smooth(rng: Any, max_range: float, width: float) -> Any:
-    """Smooth range limit ``0.5 (1 + tanh((R_max - range) / width))`` (1 inside the range)."""
-    if not math.isfinite(max_range):
+    """Smooth range limit ``0.5 (1 + tanh((R_max - range) / width))`` (1 inside the range).
+
+    ``max_range`` may be symbolic; a float ``inf`` gives 1 everywhere."""
+    if not is_symbolic(max_range) and not math.isfinite(max_range):
         return 1.0 + 0.0 * rng
     return 0.5 * (1.0 + tanh((max_range - rng) / width))
 
@@ -83,13 +88,13 @@ def range_gate_smooth(rng: Any, max_range: float, width: float) -> Any:
 # --- Method 1, eqs. 16-20 -----------------------------------------------------------------
 def method1_exact(cos_xi: Any, fov: float) -> Any:
     """Integrand of eq. 20: ``0.5 (cos xi - cos(mu/2) + |cos xi - cos(mu/2)|)``."""
-    dc = cos_xi - math.cos(fov / 2.0)
+    dc = cos_xi - cos(fov / 2.0)
     return 0.5 * (dc + fabs(dc))
 
 
 def method1_smooth(cos_xi: Any, fov: float, eps: Any) -> Any:
     """Eq. 20 with ``|a|`` replaced by ``sqrt(a^2 + eps^2)`` (softplus-like; exact as eps -> 0)."""
-    dc = cos_xi - math.cos(fov / 2.0)
+    dc = cos_xi - cos(fov / 2.0)
     return 0.5 * (dc + sqrt(dc**2 + eps**2))
 
 
@@ -159,25 +164,59 @@ def range_penalty(rng: Any, range_soft: float) -> Any:
     return 0.5 * (z + sqrt(z**2 + 0.01))
 
 
-def stage_reward(x: Any, p_t: Any, *, elevation: float, azimuth: float, fov: float,
-                 max_range: float, method: int, tau: Any, weights: ObjectiveWeights,
-                 d0: float = 30.0, range_width: float = 20.0, eps1: float = 0.01) -> Any:
-    """Smooth stage reward the planner maximises (per second), one definition for SX and numpy.
+def soft_range(max_range: Any) -> Any:
+    """Range beyond which :func:`range_penalty` grows: ``0.8 R_max`` (1e4 m without a limit)."""
+    if not is_symbolic(max_range) and not math.isfinite(max_range):
+        return 1e4
+    return 0.8 * max_range
 
-    ``w_vis sigma g + w_c C g + w_cos cos xi - w_range range_penalty`` with ``g`` the smooth
-    range gate and ``C`` the method's centring term (see :class:`ObjectiveWeights`).
+
+def stage_terms(x: Any, p_t: Any, *, elevation: Any, azimuth: Any, fov: Any, max_range: Any,
+                method: Any, tau: Any, weights: ObjectiveWeights, d0: Any = 30.0,
+                range_width: float = 20.0, eps1: float = 0.01) -> tuple[Any, Any]:
+    """The two parts of :func:`stage_reward`: ``(tracking, shaping)``.
+
+    ``tracking = w_vis sigma g + w_c C g`` (the in-view reward, ``g`` the smooth range gate,
+    ``C`` the method's centring term) and ``shaping = w_cos cos xi - w_range range_penalty``.
+    Every camera argument, ``tau``, ``d0`` and ``method`` may be CasADi symbols (NLP
+    parameters): a non-integer/symbolic ``method`` blends the two centring terms,
+    ``C = (2 - method) C1 + (method - 1) C2`` (1 gives Method 1, 2 gives Method 2).
+    The weights may be symbols too (fields of an :class:`ObjectiveWeights`).
     """
     c = cos_xi_state(x, p_t, elevation, azimuth)
     rng = slant_range(x, p_t)
     sig = visibility_smooth(c, fov, tau)
     gate = range_gate_smooth(rng, max_range, range_width)
-    if method == 1:
-        centre = method1_smooth(c, fov, eps1) / (1.0 - math.cos(fov / 2.0))
-    elif method == 2:
-        centre = sig * d0**2 / (ground_distance_sq(x, p_t, elevation, azimuth) + d0**2)
+
+    def c1() -> Any:
+        return method1_smooth(c, fov, eps1) / (1.0 - cos(fov / 2.0))
+
+    def c2() -> Any:
+        return sig * d0**2 / (ground_distance_sq(x, p_t, elevation, azimuth) + d0**2)
+
+    if not is_symbolic(method) and method == 1:
+        centre = c1()
+    elif not is_symbolic(method) and method == 2:
+        centre = c2()
+    elif is_symbolic(method) or (isinstance(method, float) and 1.0 <= method <= 2.0):
+        centre = (2.0 - method) * c1() + (method - 1.0) * c2()
     else:
         raise ValueError(f"objective method must be 1 or 2, got {method!r}")
-    r_soft = 0.8 * max_range if math.isfinite(max_range) else 1e4
-    return (weights.visibility * sig * gate + weights.centring * centre * gate
-            + weights.cos_xi * c - weights.range * range_penalty(rng, r_soft))
+    tracking = weights.visibility * sig * gate + weights.centring * centre * gate
+    shaping = weights.cos_xi * c - weights.range * range_penalty(rng, soft_range(max_range))
+    return tracking, shaping
 
+
+def stage_reward(x: Any, p_t: Any, *, elevation: Any, azimuth: Any, fov: Any,
+                 max_range: Any, method: Any, tau: Any, weights: ObjectiveWeights,
+                 d0: Any = 30.0, range_width: float = 20.0, eps1: float = 0.01) -> Any:
+    """Smooth stage reward the planner maximises (per second), one definition for SX and numpy.
+
+    ``w_vis sigma g + w_c C g + w_cos cos xi - w_range range_penalty`` with ``g`` the smooth
+    range gate and ``C`` the method's centring term (see :class:`ObjectiveWeights` and
+    :func:`stage_terms`; every argument may be an NLP parameter).
+    """
+    tr, sh = stage_terms(x, p_t, elevation=elevation, azimuth=azimuth, fov=fov,
+                         max_range=max_range, method=method, tau=tau, weights=weights, d0=d0,
+                         range_width=range_width, eps1=eps1)
+    return tr + sh

@@ -126,6 +126,31 @@ def build_sensing(sc: Scenario, camera: Camera, target: TargetMotion,
     return Sensing(detection, est, period, occl, rng)
 
 
+def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Camera):
+    """The scenario's planner; the MPC falls back on the baseline guidance."""
+    b = sc.planner.baseline
+    baseline = BaselinePlanner(params, env, cam, BaselineSettings(
+        mode=b.mode, radius_m=b.radius_m, direction=b.direction, airspeed_mps=b.airspeed_mps,
+        altitude_m=b.altitude_m), altitude_hold=sc.initial.altitude_m)
+    if sc.planner.kind == "baseline":
+        return baseline
+    from boresight.objectives import ObjectiveWeights
+    from boresight.planning.horizon import DynamicHorizon, FixedHorizon
+    from boresight.planning.mpc import MPCPlanner, MPCSettings
+
+    h = sc.planner.horizon
+    policy = (FixedHorizon(h.fixed_s) if h.kind == "fixed" else
+              DynamicHorizon(t_max=h.max_s, t_min=h.min_s, gain=h.gain_s_per_m,
+                             period=sc.planner.replan_period_s))
+    m, o = sc.planner.mpc, sc.objective
+    wanted = dict(nodes=m.nodes, substeps=m.substeps, tau=m.tau,
+                  max_solve_time_s=m.max_solve_time_s, recapture=m.recapture, method=o.method,
+                  d0=o.d0_m, weights=ObjectiveWeights(**o.weights.model_dump()))
+    known = {f.name for f in dataclasses.fields(MPCSettings)}
+    settings = MPCSettings(**{k: v for k, v in wanted.items() if k in known})
+    return MPCPlanner(params, env, cam, settings, horizon_policy=policy, fallback=baseline)
+
+
 def build_setup(sc: Scenario) -> Setup:
     """All run objects for ``sc``; randomness flows from one generator seeded by the scenario."""
     rng = np.random.default_rng(sc.seed)
@@ -135,10 +160,7 @@ def build_setup(sc: Scenario) -> Setup:
     ini = sc.initial
     x0 = initial_state(ini.north_m, ini.east_m, ini.altitude_m, ini.airspeed_mps,
                        rad(ini.heading_deg), rad(ini.roll_deg), rad(ini.pitch_deg))
-    b = sc.planner.baseline
-    planner = BaselinePlanner(params, env, cam, BaselineSettings(
-        mode=b.mode, radius_m=b.radius_m, direction=b.direction, airspeed_mps=b.airspeed_mps,
-        altitude_m=b.altitude_m), altitude_hold=ini.altitude_m)
+    planner = build_planner(sc, params, env, cam)
     return Setup(name=sc.name, params=params, envelope=env, camera=cam, target=target,
                  planner=planner, x0=x0, duration=sc.duration_s, dt=sc.sim.dt_s,
                  replan_period=sc.planner.replan_period_s, objective_method=sc.objective.method,

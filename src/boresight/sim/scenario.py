@@ -239,15 +239,73 @@ class BaselineSpec(_Model):
                                      "altitude.")
 
 
+class HorizonSpec(_Model):
+    """Look-ahead horizon of the MPC: fixed, or the dynamic rule of eq. 27 / Fig. 4."""
+
+    kind: Literal["fixed", "dynamic"] = Field("dynamic", description="fixed: always fixed_s; "
+                                              "dynamic: eq. 27 between min_s and max_s.")
+    fixed_s: float = Field(20.0, gt=0, le=120, description="Fixed horizon.")
+    max_s: float = Field(20.0, gt=0, le=120, description="T_hor^max, used when the target "
+                         "is not seen.")
+    min_s: float = Field(12.0, gt=0, le=120, description="Lower bound of T_hor.")
+    gain_s_per_m: float = Field(1.0, ge=0, le=100, description="Gain k of eq. 27.")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> HorizonSpec:
+        if self.min_s > self.max_s:
+            raise ValueError("min_s must not exceed max_s")
+        return self
+
+
+class MPCSpec(_Model):
+    """Receding-horizon planner over body forces and moments (paper §III, §V)."""
+
+    nodes: int = Field(20, ge=4, le=200, description="Shooting nodes N (node length = "
+                       "T_hor / N).")
+    substeps: int = Field(4, ge=1, le=20, description="RK4 sub-steps per node; the envelope "
+                          "is constrained at each.")
+    tau: float = Field(0.05, gt=0, le=1, description="Sharpness of the smooth visibility "
+                       "0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)).")
+    max_solve_time_s: float = Field(0.06, gt=0, le=10, description="Wall-time cap of one "
+                                    "warm-started solve.")
+    recapture: bool = Field(True, description="While the target is lost, maximise the "
+                            "expected visibility over the sigma points of the predicted "
+                            "target distribution (paper §VI) instead of the mean's.")
+
+
 class PlannerSpec(_Model):
-    kind: Literal["baseline"] = "baseline"
+    kind: Literal["baseline", "mpc"] = Field("baseline", description="baseline: guidance + "
+                                             "autopilot; mpc: the receding-horizon planner.")
     replan_period_s: float = Field(1.0, gt=0, le=60, description="Planner call period T_s.")
-    baseline: BaselineSpec = BaselineSpec()
+    baseline: BaselineSpec = Field(BaselineSpec(), description="Baseline guidance (also the "
+                                   "MPC's last-resort fallback).")
+    mpc: MPCSpec = MPCSpec()
+    horizon: HorizonSpec = HorizonSpec()
+
+
+class WeightsSpec(_Model):
+    """Weights of the planner's smooth reward (per second of horizon unless terminal)."""
+
+    visibility: float = Field(1.0, ge=0, le=1000, description="Smooth 'target in view' "
+                              "(eq. 6 with Phi = 1), gated by the detection range.")
+    centring: float = Field(0.1, ge=0, le=1000, description="The method term: Method 1 "
+                            "(eq. 20) or Method 2 (d0^2 / (Phi2 + d0^2), eq. 26).")
+    cos_xi: float = Field(0.05, ge=0, le=1000, description="Shaping: cos xi everywhere, so "
+                          "the reward has a gradient when the target is out of view.")
+    range: float = Field(1.0, ge=0, le=1000, description="Penalty on slant range beyond 0.8 "
+                         "of the detection range.")
+    terminal_cos_xi: float = Field(0.5, ge=0, le=1000, description="cos xi at the horizon "
+                                   "end (terminal).")
+    terminal_range: float = Field(1.0, ge=0, le=1000, description="Range penalty at the "
+                                  "horizon end (terminal).")
 
 
 class ObjectiveSpec(_Model):
     method: Literal[1, 2] = Field(2, description="1: angle off the optical axis (eq. 20); "
                                   "2: ground-point distance (eq. 26).")
+    d0_m: float = Field(30.0, gt=0, le=1000, description="Method-2 distance scale of the "
+                        "planner's reward.")
+    weights: WeightsSpec = WeightsSpec()
 
 
 class SimSpec(_Model):

@@ -46,6 +46,23 @@ class FrameLog:
     nis: np.ndarray      # (F,)
 
 
+@dataclass(frozen=True)
+class Reinit:
+    """Track re-initialisation: after the filter has gated out ``count`` consecutive detections
+    that agree with one another (their ground back-projections lie within ``spread_m`` plus
+    ``max_speed_mps`` per second apart, within ``window_s``), the filter is lost, not the
+    detections: restart it at the newest back-projection, with the velocity the detections
+    imply. Clutter (random pixels) does not agree with itself and never triggers it."""
+
+    count: int = 4
+    window_s: float = 1.5
+    spread_m: float = 8.0
+    max_speed_mps: float = 30.0
+    sigma_pos_m: float = 8.0
+    sigma_speed_mps: float = 4.0
+    sigma_heading_rad: float = math.radians(45.0)
+
+
 class Sensing:
     """Detector + estimator driven frame by frame.
 
@@ -59,12 +76,16 @@ class Sensing:
     """
 
     def __init__(self, detection: DetectionModel, estimator: Estimator, period: float,
-                 occlusions: tuple[Occlusion, ...], rng: np.random.Generator) -> None:
+                 occlusions: tuple[Occlusion, ...], rng: np.random.Generator,
+                 reinit: Reinit | None = Reinit()) -> None:
         self.detection = detection
         self.estimator = estimator
         self.period = period
         self.occlusions = occlusions
         self.rng = rng
+        self.reinit = reinit
+        self.reinit_times: list[float] = []
+        self._rejected: list[tuple[float, np.ndarray]] = []
         self._rows: list[tuple] = []
 
     @property
@@ -86,10 +107,38 @@ class Sensing:
         if t > e.t:
             est.predict(t - e.t)
         e = est.update(z, det.pose) if not self.is_truth else est.estimate
+        if z is not None and e.accepted is False and self.reinit is not None:
+            e = self._maybe_reinit(t, z, det.pose, e)
+        elif e.accepted:
+            self._rejected.clear()
         acc = -1 if e.accepted is None else int(bool(e.accepted))
         self._rows.append((t, np.array(e.mean), np.array(e.cov), truth_x,
                            DETECTION_KINDS.index(kind), acc, e.nis))
         return e
+
+    def _maybe_reinit(self, t: float, z: np.ndarray, pose, e: Estimate) -> Estimate:
+        r = self.reinit
+        bp = self.estimator.measurement.back_project(z, pose)
+        if bp is None:
+            return e
+        self._rejected = [(tr, p) for tr, p in self._rejected if t - tr <= r.window_s]
+        self._rejected.append((t, np.asarray(bp, dtype=float)))
+        if len(self._rejected) < r.count:
+            return e
+        pts = self._rejected[-r.count:]
+        for (ta, pa), (tb, pb) in zip(pts[:-1], pts[1:], strict=True):
+            if np.hypot(*(pb - pa)) > r.spread_m + r.max_speed_mps * (tb - ta):
+                return e
+        (t0, p0), (t1, p1) = pts[0], pts[-1]
+        v = (p1 - p0) / max(t1 - t0, 1e-6)
+        speed = float(np.hypot(*v))
+        heading = float(np.arctan2(v[1], v[0])) if speed > 0.5 else float(e.mean[3])
+        cov = np.diag([r.sigma_pos_m**2, r.sigma_pos_m**2, r.sigma_speed_mps**2,
+                       r.sigma_heading_rad**2])
+        self._rejected.clear()
+        self.reinit_times.append(t)
+        est = self.estimator.reset(np.array([p1[0], p1[1], speed, heading]), cov, t)
+        return Estimate(est.t, est.mean, est.cov, math.nan, True)
 
     def log(self) -> FrameLog:
         if not self._rows:
