@@ -78,8 +78,12 @@ class Run:
 
 def _record_plan(plan: Plan, t: float) -> dict[str, float | str | bool]:
     s: SolverStats = plan.stats
-    return {"t": t, "time_ms": 1e3 * s.time_s, "iterations": s.iterations, "status": s.status,
-            "success": s.success, "fallback": s.fallback, "horizon_s": plan.horizon_s}
+    rec: dict[str, float | str | bool] = {
+        "t": t, "time_ms": 1e3 * s.time_s, "iterations": s.iterations, "status": s.status,
+        "success": s.success, "fallback": s.fallback, "horizon_s": plan.horizon_s}
+    rec.update({f"info_{k}": float(v) for k, v in plan.info.items()
+                if isinstance(v, int | float) and not isinstance(v, bool)})
+    return rec
 
 
 def _extrapolate(ts: TargetState, t: float) -> TargetState:

@@ -1,0 +1,87 @@
+"""Planner benchmark: closed-loop runs of the built-in paper scenarios with the MPC and with the
+baseline guidance, single thread. Writes one JSON file (default benchmarks/results/planner.json).
+
+    python benchmarks/planner.py [--estimator truth|ukf|ekf] [--scenarios a,b] [--out FILE]
+
+Per scenario and planner: fraction_in_view, replan median/p95/max ms, failures (fallbacks),
+the largest envelope excess per limit, mean iterations, and any solver timing the planner
+reports (IPOPT's function-evaluation / linear-algebra split when available).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from boresight import __version__  # noqa: E402
+from boresight.io import write_json_atomic  # noqa: E402
+from boresight.metrics import compute_metrics  # noqa: E402
+from boresight.sim.build import build_setup  # noqa: E402
+from boresight.sim.closed_loop import simulate  # noqa: E402
+from boresight.sim.scenario import load_scenario  # noqa: E402
+
+DEFAULT = ["paper-straight", "paper-horizon-30", "paper-horizon-40", "paper-sine",
+           "paper-straight-m1", "paper-horizon-30-m1", "paper-horizon-40-m1", "paper-sine-m1",
+           "side-mpc"]
+
+
+def one(name: str, planner: str, estimator: str) -> dict:
+    sc = load_scenario(name, [f"planner.kind={planner}", f"estimator.kind={estimator}"])
+    t0 = time.perf_counter()
+    setup = build_setup(sc)
+    build_s = time.perf_counter() - t0
+    run = simulate(setup)
+    m = compute_metrics(run)
+    info_keys = sorted({k for r in run.replans for k in r if k.startswith("info_")})
+    info = {}
+    for k in info_keys:
+        vals = np.array([r.get(k, np.nan) for r in run.replans], dtype=float)
+        if np.isfinite(vals).any():
+            info[k[5:]] = float(np.nanmedian(vals))
+    excess = {k: v for k, v in m["envelope_violations"].items() if v > 0}
+    return {
+        "scenario": name, "planner": planner, "estimator": estimator,
+        "fraction_in_view": m["fraction_in_view"],
+        "median_ms": m["replan"]["median_ms"], "p95_ms": m["replan"]["p95_ms"],
+        "max_ms": m["replan"]["max_ms"], "failures": m["replan"]["failures"],
+        "iterations_mean": float(np.mean([r["iterations"] for r in run.replans])),
+        "largest_excess": excess, "build_s": build_s, "wall_s": run.wall_time_s,
+        "solver_info_median": info,
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenarios", default=",".join(DEFAULT))
+    ap.add_argument("--estimator", default="truth", choices=["truth", "ukf", "ekf"])
+    ap.add_argument("--planners", default="mpc,baseline")
+    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/planner.json"))
+    a = ap.parse_args()
+    rows = []
+    for name in a.scenarios.split(","):
+        for planner in a.planners.split(","):
+            r = one(name, planner, a.estimator)
+            rows.append(r)
+            print(f"{name:22s} {planner:8s} in view {r['fraction_in_view']:.3f}  median "
+                  f"{r['median_ms']:6.1f} ms  p95 {r['p95_ms']:6.1f} ms  max {r['max_ms']:6.1f}"
+                  f"  failures {r['failures']:3d}  excess {r['largest_excess']}", flush=True)
+    write_json_atomic(a.out, {
+        "benchmark": "planner", "boresight_version": __version__,
+        "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
+                    "processor": platform.processor(), "python": sys.version.split()[0]},
+        "single_thread": True, "estimator": a.estimator, "results": rows})
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
