@@ -3,7 +3,7 @@
 # so every seed always draws the same start). Box plots show the spread of the metrics.
 name: monte-carlo
 description: "Random aircraft start states over 20 seeds against the sinusoidal target"
-base: sine
+base: paper-sine
 seeds: 20
 random_initial:
   initial.north_m: {low: -300, high: -50}
