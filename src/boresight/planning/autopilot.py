@@ -62,6 +62,9 @@ class Autopilot:
         p_c = phi_dot - sth * psi_dot
         q_c = cph * theta_dot + sph * cth * psi_dot
         r_c = -sph * theta_dot + cph * cth * psi_dot
+        # weathervane: the side force is small, so turn the nose into the airflow to remove
+        # sideslip (v_dot = p w - r u + fy / m): yaw toward the velocity vector
+        r_c += k.k_vel * v / max(u, 1.0)
         p_c = np.clip(p_c, -k.margin * env.p_max, k.margin * env.p_max)
         q_c = np.clip(q_c, -k.margin * env.q_max, k.margin * env.q_max)
         r_c = np.clip(r_c, -k.margin * env.r_max, k.margin * env.r_max)
