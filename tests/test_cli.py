@@ -36,6 +36,15 @@ def test_run_writes_complete_run_folder(tmp_path):
     # the copied scenario is the resolved one and runs again
     assert "duration_s: 20" in (out / "scenario.yaml").read_text()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp leftovers
+    # the report names the result and links only figures that exist
+    import re
+    from html.parser import HTMLParser
+
+    page = (out / "report.html").read_text()
+    HTMLParser().feed(page)
+    assert f"{100 * m['fraction_in_view']:.1f} % of 20 s" in page
+    srcs = re.findall(r"<img src='([^']+)'", page)
+    assert "overview.png" in srcs and all((out / s).exists() for s in srcs)
 
 
 def test_json_prints_only_metrics(tmp_path):

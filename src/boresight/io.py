@@ -100,4 +100,7 @@ def write_run(out: Path, run: Run, metrics: dict[str, Any], scenario_yaml: str,
         with open(tmp / "metrics.json", "w") as fh:
             json.dump(metrics, fh, indent=2, allow_nan=False)
             fh.write("\n")
+        from boresight.report import write_report
+
+        write_report(tmp, metrics, scenario_yaml, getattr(run.setup, "description", ""))
     return Path(out)

@@ -1,20 +1,46 @@
-"""Receding-horizon (MPC) planner of Sun & Pack §III and §V.
+"""Receding-horizon (MPC) planner of Sun & Pack §III, §V and §VI.
 
 Decision variables are the paper's inputs, the non-gravitational body forces and moments
 ``u = (fx, fy, fz, l, m, n)``, piecewise constant over ``N`` nodes of ``dt = T_hor / N``
-seconds (``dt`` is an NLP parameter, so a time-varying horizon, eq. 27, needs no rebuild).
-Multiple shooting: the node states are variables too and each node is integrated with
+seconds. Multiple shooting: the node states are variables too and each node is integrated with
 ``substeps`` steps of :func:`boresight.aircraft.rk4_step` on CasADi ``SX`` -- the plant's own
 code. The flight envelope is imposed at every sub-step (not only at nodes) with margins, so it
-holds on the plant's fine grid (findings, pitfalls 2-3). The target is predicted at constant
-speed and heading from the :class:`~boresight.target.TargetState` given to :meth:`plan` (§V).
-The stage reward is :func:`boresight.objectives.stage_reward` (sharp tanh visibility, a
-centring term and explicit shaping terms).
+holds on the plant's fine grid (findings, pitfalls 2-3). The stage reward is
+:func:`boresight.objectives.stage_terms` (sharp tanh visibility, centring, shaping terms).
 
-Robustness: warm start from the shifted previous primal and dual solution; several initial
-guesses (autopilot rollouts at constant bank) when the target is out of view or at the first
-call; a wall-time cap; on failure the shifted previous plan, then the ``fallback`` planner --
-reported in :class:`~boresight.planning.base.SolverStats` with ``fallback=True``, never raised.
+**One compiled solver serves every scenario.** Everything that describes the scenario is an NLP
+*parameter*, not a baked constant: the horizon (``dt``), the camera mount (elevation,
+azimuth), field of view, maximum range, the objective method (a 1..2 blend selector), all
+reward weights, ``tau``, the envelope limits (the ``tan alpha`` / ``sin^2 beta`` rows are
+parameters, every other limit is a bound) and the target prediction. Only the aircraft
+(mass, inertia), ``nodes``, ``substeps`` and ``node_growth`` are compiled in, so the gcc build
+(~60 s, cached on disk under ``~/.cache/boresight/casadi``) is paid once per machine; a
+camera-placement sweep reuses it. Nothing is printed during the build; pass ``on_build`` to be
+told (``"compiling ..."``), or call :func:`warmup` ahead of time. :attr:`MPCPlanner.build_time_s`
+and :attr:`MPCPlanner.compiled_now` report what happened.
+
+**Bounded solve time.** Each replan (i) re-simulates the shifted previous plan's controls from
+the measured state with the planner's own integrator (a consistent, defect-free trajectory) and
+rolls out constant-bank autopilot guesses (straight, left, right); (ii) scores every candidate
+with the smooth objective evaluated numerically (plus a large penalty on any envelope excess on
+the sub-step grid) and picks the best -- the shifted plan unless a guess beats it by
+``switch_margin``; (iii) runs ONE IPOPT solve from it (primal + dual warm start for the shifted
+plan) capped at ``max_solve_time_s``; (iv) if that solve did not converge, its controls are
+re-simulated, the envelope is checked on the sub-steps, and the iterate is flown if it scores
+better than the candidate it started from; otherwise the best candidate is flown. The
+unconverged iterate (with its multipliers) is still the next warm start, so cold work is spread
+over several replans. A planner never raises: on exceptions the shifted previous plan, then the
+``fallback`` planner is flown (``SolverStats.fallback=True``).
+
+**Recapture (§VI).** ``plan(..., estimate=)`` accepts the estimator's
+:class:`~boresight.estimation.Estimate`. The target counts as *lost* when ``recapture`` is on,
+an estimate is given, and either no measurement has been accepted for more than
+``recapture_after_s`` seconds (``estimate.accepted`` is not ``True`` at the replans in between)
+or the position covariance trace ``P_nn + P_ee`` exceeds ``recapture_trace_m2``. Then the
+tracking reward of the mean is replaced by the expected visibility over the 9 sigma points of
+:func:`boresight.estimation.ukf.sigma_point_forecast` at every node end (``sum_i w_i sigma_i
+g_i``); the sigma-point positions per node are parameters of the same compiled solver (the
+reward is evaluated at node ends only, which keeps it cheap).
 """
 
 from __future__ import annotations
@@ -24,6 +50,7 @@ import math
 import os
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,58 +59,81 @@ import casadi as ca
 import numpy as np
 
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
-from boresight.camera import Camera
+from boresight.camera import Camera, optical_axis_ned
+from boresight.estimation.base import Estimate
+from boresight.estimation.models import ProcessModel
 from boresight.objectives import (
     ObjectiveWeights,
     cos_xi_state,
+    range_gate_smooth,
     range_penalty,
     slant_range,
-    stage_reward,
+    soft_range,
+    stage_terms,
+    visibility_smooth,
 )
 from boresight.planning.autopilot import Autopilot
 from boresight.planning.base import Plan, Planner, SolverStats
 from boresight.planning.horizon import FixedHorizon, HorizonPolicy
 from boresight.target import TargetState
 
-__all__ = ["MPCSettings", "MPCPlanner"]
+__all__ = ["MPCSettings", "MPCPlanner", "warmup"]
 
 _X_SCALE = np.array([100.0, 100.0, 100.0, 20.0, 5.0, 5.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+#: input scaling (fixed, so the compiled code does not depend on the envelope)
+_U_SCALE = np.array([60.0, 25.0, 400.0, 6.0, 6.0, 4.0])
 _N_INTERIOR, _N_END = 6, 4  # envelope rows per sub-step inside a node / at a node end
-_NP = 12 + 5 + 2 + 6  # parameters: x0, target (n, e, d, vn, ve), dt, tau, u_prev
 _NY = 36  # node-function variables: z_{k-1}, v_{k-1}, v_k, z_k
+_NSIG = 9  # sigma points of the 4-state target (2 n + 1)
+_RANGE_INF = 1e4  # max_range used for a camera without a range limit
+# global parameter layout (per-node sigma-point positions follow, 2 * _NSIG per node)
+_PG = ["x0"] * 12 + ["u_prev"] * 6 + [
+    "dt", "tau", "elevation", "azimuth", "fov", "max_range", "method", "d0",
+    "w_vis", "w_centring", "w_cos", "w_range", "w_term_cos", "w_term_range",
+    "w_rates", "w_du", "w_vw", "tan_alpha_max", "tan_alpha_min", "sin2_beta",
+    "tg_n", "tg_e", "tg_d", "tg_vn", "tg_ve", "rho", "w_recapture", "tau_recapture",
+] + ["w_sigma"] * _NSIG
+_NG = len(_PG)
+_I = {name: _PG.index(name) for name in _PG}
 
 
 @dataclass(frozen=True)
 class MPCSettings:
     """Settings of :class:`MPCPlanner` (SI units, radians).
 
-    nodes, substeps : shooting nodes ``N`` and RK4 sub-steps per node (envelope checked at each).
+    nodes, substeps, node_growth : shooting nodes ``N``, RK4 sub-steps per node (envelope
+        checked at each) and ratio of successive node lengths (1: uniform) -- compiled in.
     method : objective method (1: eq. 20 centring, 2: ground-point distance, eq. 26).
     weights : reward weights and shaping terms (:class:`~boresight.objectives.ObjectiveWeights`).
-    tau, tau_cold : tanh sharpness of the visibility for warm-started / cold (multi-start) solves.
+    tau, tau_cold : tanh sharpness of the visibility for warm-started / cold solves.
     d0 : Method-2 distance scale [m].
     w_rates, w_du, w_vw : penalties on body rates, on input changes (scaled) and on v, w.
     margin_angle, margin_airspeed, margin_altitude : tightening of the envelope limits.
     moment_fraction : fraction of the envelope's moment bounds the planner may use.
-    multistart : initial guesses for cold solves (first call, after a fallback to the
-        ``fallback`` planner): "first" (all ``bank_guesses`` then), "lost" (also when the target is
-        out of view, at most every ``lost_multistart_period_s``), "always" or "never" (one guess).
-    bank_guesses : constant-bank autopilot rollouts used as extra initial guesses [rad].
+    guesses : when to roll out the ``bank_guesses``: "always" (every replan), "lost" (first
+        call, target not in view, recapture, or after a rejected solve), "never".
+    bank_guesses : constant-bank autopilot rollouts scored as candidates [rad].
+    switch_margin : a guess replaces the shifted plan only if it scores better by this much.
     max_iter, max_cold_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy :
         IPOPT options (``max_iter`` for warm-started, ``max_cold_iter`` for cold solves).
-    max_solve_time_s, max_cold_solve_time_s : IPOPT wall-time caps of warm / cold solves.
-    node_growth : ratio of successive node lengths (1: uniform; > 1: fine nodes first).
-    jit, jit_flags : compile the node function and its derivatives with gcc (cached on disk).
+    max_solve_time_s, max_cold_solve_time_s : IPOPT wall-time caps of warm / cold solves (one
+        solve per replan).
     mu_init_warm : IPOPT's initial barrier parameter for warm-started solves.
-    min_shift_horizon_s, max_open_loop_s : the shifted previous plan is a fallback only while
-        it has this much horizon left and the last successful solve is at most this old.
-    accept_violation : largest (scaled) constraint violation at which an iterate stopped by the
-        iteration or time cap is still used as the plan; ``keep_violation``: below it a failed
-        iterate is still the next warm start (the shifted previous plan is flown meanwhile).
+    jit, jit_flags : compile the node functions with gcc (cached on disk).
+    accept_excess_deg, accept_excess_mps, accept_excess_m : largest envelope excess on the
+        sub-step grid (angles and rates / airspeed / altitude) of a plan that is flown.
+    accept_defect : largest scaled shooting defect of an unconverged iterate that is flown.
+    min_shift_horizon_s, max_open_loop_s : the shifted previous plan is a fallback (after an
+        exception) only while it has this much horizon left and is at most this old.
+    recapture : use the sigma-point expected visibility while the target is lost (see module).
+    recapture_after_s, recapture_trace_m2 : the "lost" rule (see module doc).
+    recapture_weight, tau_recapture : weight and tanh sharpness of the expected visibility.
+    recapture_process : target process model of the sigma-point forecast.
     """
 
     nodes: int = 20
     substeps: int = 4
+    node_growth: float = 1.0
     method: int = 1
     weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
     tau: float = 0.05
@@ -96,8 +146,9 @@ class MPCSettings:
     margin_airspeed: float = 0.5
     margin_altitude: float = 2.0
     moment_fraction: float = 0.5
-    multistart: str = "first"
+    guesses: str = "lost"
     bank_guesses: tuple[float, ...] = (0.0, math.radians(35.0), -math.radians(35.0))
+    switch_margin: float = 0.5
     max_iter: int = 60
     max_cold_iter: int = 300
     tol: float = 1e-4
@@ -106,16 +157,22 @@ class MPCSettings:
     hessian: str = "exact"
     mu_strategy: str = "monotone"
     max_solve_time_s: float = 0.06
-    max_cold_solve_time_s: float = 1.0
-    lost_multistart_period_s: float = 5.0
-    node_growth: float = 1.0
+    max_cold_solve_time_s: float = 0.045
+    mu_init_warm: float = 1e-3
     jit: bool = True
     jit_flags: str = "-O1"
-    mu_init_warm: float = 1e-3
+    accept_excess_deg: float = 0.5
+    accept_excess_mps: float = 0.3
+    accept_excess_m: float = 1.0
+    accept_defect: float = 0.02
     min_shift_horizon_s: float = 2.0
     max_open_loop_s: float = 3.0
-    accept_violation: float = 5e-3
-    keep_violation: float = 0.1
+    recapture: bool = True
+    recapture_after_s: float = 2.0
+    recapture_trace_m2: float = 400.0
+    recapture_weight: float = 1.0
+    tau_recapture: float = 0.1
+    recapture_process: ProcessModel = field(default_factory=ProcessModel)
 
 
 @dataclass
@@ -123,21 +180,40 @@ class _Solution:
     t0: float
     dt: float
     w: np.ndarray
-    lam_x: np.ndarray
-    lam_g: np.ndarray
+    lam_x: np.ndarray | None
+    lam_g: np.ndarray | None
+
+
+@dataclass
+class _Candidate:
+    name: str
+    w: np.ndarray            # consistent (re-simulated) trajectory
+    score: float
+    ok: bool                 # envelope on the sub-step grid within the accept tolerances
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    bank: float | None = None  # a rollout: flown as the autopilot feedback at this bank
+    va: float = 0.0
+    defect: float = 0.0        # largest scaled shooting defect
 
 
 class MPCPlanner:
-    """Multiple-shooting NLP over body forces and moments, solved with IPOPT (see module doc)."""
+    """Multiple-shooting NLP over body forces and moments, solved with IPOPT (see module doc).
+
+    ``on_build(message)`` is called (instead of printing) before a gcc compilation starts.
+    """
 
     name = "mpc"
 
     def __init__(self, params: AircraftParams, envelope: Envelope, camera: Camera,
                  settings: MPCSettings | None = None,
                  horizon_policy: HorizonPolicy | None = None,
-                 fallback: Planner | None = None) -> None:
+                 fallback: Planner | None = None,
+                 on_build: Callable[[str], None] | None = None) -> None:
         self.params, self.env, self.camera = params, envelope, camera
         self.s = settings or MPCSettings()
+        if self.s.guesses not in ("always", "lost", "never"):
+            raise ValueError(f"guesses must be 'always', 'lost' or 'never', got {self.s.guesses!r}")
         self.horizon_policy = horizon_policy or FixedHorizon(20.0)
         if fallback is None:
             from boresight.planning.baselines import BaselinePlanner
@@ -145,24 +221,23 @@ class MPCPlanner:
             fallback = BaselinePlanner(params, envelope, camera)
         self.fallback = fallback
         self.autopilot = Autopilot(params, envelope)
-        self._u_scale = np.array([max(envelope.fx_max, -envelope.fx_min), envelope.fy_max,
-                                  max(envelope.fz_max, -envelope.fz_min), envelope.l_max,
-                                  envelope.m_max, envelope.n_max])
-        self._build()
+        self._u_scale = _U_SCALE
+        t0 = time.perf_counter()
+        self.compiled_now = False
+        self._build(on_build)
+        self.build_time_s = time.perf_counter() - t0
         self.reset()
 
     # --- NLP construction -----------------------------------------------------------------
-    def _path(self, x: Any, interior: bool) -> Any:
+    @staticmethod
+    def _path(x: Any, P: Any, interior: bool) -> Any:
         """Envelope rows of one state: airspeed^2, two alpha rows, beta (all points) and, at
         sub-steps inside a node, roll and pitch (at the node ends these and the rates and
-        altitude are plain variable bounds). Bounds from :meth:`_path_bounds`."""
+        altitude are plain variable bounds). The alpha/beta limits are parameters."""
         u, v, w = x[3], x[4], x[5]
         va2 = u**2 + v**2 + w**2
-        e, s = self.env, self.s
-        ta_max = math.tan(e.alpha_max - s.margin_angle)
-        ta_min = math.tan(e.alpha_min + s.margin_angle)
-        sb2 = math.sin(e.beta_max - s.margin_angle) ** 2
-        rows = [va2, w - u * ta_max, w - u * ta_min, v**2 - sb2 * va2]
+        rows = [va2, w - u * P[_I["tan_alpha_max"]], w - u * P[_I["tan_alpha_min"]],
+                v**2 - P[_I["sin2_beta"]] * va2]
         if interior:
             rows += [x[6], x[7]]
         return ca.vertcat(*rows)
@@ -190,49 +265,70 @@ class MPCPlanner:
         lb[3] = 1.0  # forward flight (alpha rows also keep u > 0)
         return lb / _X_SCALE, ub / _X_SCALE
 
-    def _node_function(self) -> ca.Function:
+    def _node_function(self, recap: bool) -> ca.Function:
         """One shooting interval as an SX function (the NLP calls it N times).
 
         Inputs: ``y = (z_{k-1}, v_{k-1}, v_k, z_k)`` (scaled previous node state and control,
-        this node's control and end state; 36), the parameters, the node's start time and
-        length in units of ``dt``, and a 0/1 flag for the last node. Outputs:
-        ``[defect (12); envelope rows at every sub-step (10 M)]`` and the node's cost (running
-        reward and penalties, input-change penalty, terminal terms on the last node).
+        this node's control and end state; 36), the global parameters, this node's sigma-point
+        positions (2 x 9), the node's start time and length in units of ``dt``, and a 0/1 flag
+        for the last node. Outputs: ``[defect (12); envelope rows at every sub-step]`` and the
+        node's cost (running reward and penalties, input-change penalty, terminal terms on the
+        last node and, in the ``recap`` variant, the recapture reward at the node end with the
+        mean's tracking reward scaled by ``1 - rho``).
         """
-        s, cam = self.s, self.camera
-        M = s.substeps
-        xs, us = ca.DM(_X_SCALE), ca.DM(self._u_scale)
+        M = self.s.substeps
+        xs = ca.DM(_X_SCALE)
+        us = ca.DM(self._u_scale)
         y = ca.SX.sym("y", _NY)
         zp, vp, v, z = y[0:12], y[12:18], y[18:24], y[24:36]
-        P, t_start, t_len, last = ca.SX.sym("p", _NP), ca.SX.sym("ts"), ca.SX.sym("tl"), \
-            ca.SX.sym("last")
-        tg, dt, tau = P[12:17], P[17], P[18]
+        P, Pk = ca.SX.sym("p", _NG), ca.SX.sym("pk", 2 * _NSIG)
+        t_start, t_len, last = ca.SX.sym("ts"), ca.SX.sym("tl"), ca.SX.sym("last")
+
+        def g(name: str) -> Any:
+            return P[_I[name]]
+
+        dt, tau = g("dt"), g("tau")
+        el, az, fov, rmax = g("elevation"), g("azimuth"), g("fov"), g("max_range")
+        wt = ObjectiveWeights(visibility=g("w_vis"), centring=g("w_centring"), cos_xi=g("w_cos"),
+                              range=g("w_range"), terminal_cos_xi=g("w_term_cos"),
+                              terminal_range=g("w_term_range"))
+        rho = g("rho") if recap else 0.0
         h = dt * t_len / M
         uk = v * us
         xk = zp * xs
-        wt = s.weights
 
         def target_at(tj: Any) -> Any:
-            return ca.vertcat(tg[0] + tg[3] * tj, tg[1] + tg[4] * tj, tg[2])
+            return ca.vertcat(g("tg_n") + g("tg_vn") * tj, g("tg_e") + g("tg_ve") * tj,
+                              g("tg_d"))
 
-        rows, cost = [], s.w_du * ca.sumsqr(v - vp)
+        rows, cost = [], g("w_du") * ca.sumsqr(v - vp)
         for j in range(M):
             xk = rk4_step(xk, uk, self.params, h)
             xe = z * xs if j == M - 1 else xk
-            r = stage_reward(xe, target_at(dt * t_start + (j + 1) * h),
-                             elevation=cam.elevation, azimuth=cam.azimuth, fov=cam.fov,
-                             max_range=cam.max_range, method=s.method, tau=tau, weights=wt,
-                             d0=s.d0)
-            cost = cost - h * r + h * s.w_rates * ca.sumsqr(xe[9:12]) \
-                + h * s.w_vw * (xe[4] ** 2 + xe[5] ** 2)
-            rows.append(self._path(xe, interior=j < M - 1))
-        xN, p_tN = z * xs, target_at(dt * (t_start + t_len))
-        r_soft = 0.8 * cam.max_range if math.isfinite(cam.max_range) else 1e4
+            tr, sh = stage_terms(xe, target_at(dt * t_start + (j + 1) * h), elevation=el,
+                                 azimuth=az, fov=fov, max_range=rmax, method=g("method"),
+                                 tau=tau, weights=wt, d0=g("d0"))
+            cost = cost - h * ((1.0 - rho) * tr + sh) + h * g("w_rates") * ca.sumsqr(xe[9:12]) \
+                + h * g("w_vw") * (xe[4] ** 2 + xe[5] ** 2)
+            rows.append(self._path(xe, P, interior=j < M - 1))
+        xN = z * xs
+        # recapture: expected visibility over the sigma points at the node end (§VI)
+        a = optical_axis_ned(xN[6], xN[7], xN[8], el, az)
+        exp_vis = 0
+        for i in range(_NSIG if recap else 0):
+            d = ca.vertcat(Pk[2 * i] - xN[0], Pk[2 * i + 1] - xN[1], g("tg_d") - xN[2])
+            rng = ca.sqrt(ca.sumsqr(d) + 1e-9)
+            c = ca.dot(a, d) / rng
+            exp_vis = exp_vis + P[_I["w_sigma"] + i] * visibility_smooth(
+                c, fov, g("tau_recapture")) * range_gate_smooth(rng, rmax, 20.0)
+        cost = cost - rho * g("w_recapture") * dt * t_len * exp_vis
+        p_tN = target_at(dt * (t_start + t_len))
         cost = cost + last * (
-            -wt.terminal_cos_xi * cos_xi_state(xN, p_tN, cam.elevation, cam.azimuth)
-            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), r_soft))
-        g = ca.vertcat(z - xk / xs, *rows)   # shooting defect (scaled), then envelope rows
-        return ca.Function("mpc_node", [y, P, t_start, t_len, last], [g, cost])
+            -wt.terminal_cos_xi * cos_xi_state(xN, p_tN, el, az)
+            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), soft_range(rmax)))
+        gv = ca.vertcat(z - xk / xs, *rows)   # shooting defect (scaled), then envelope rows
+        return ca.Function("mpc_rnode" if recap else "mpc_node", [y, P, Pk, t_start, t_len, last],
+                           [gv, cost])
 
     def _node_times(self) -> tuple[np.ndarray, np.ndarray]:
         """Node start times and lengths in units of ``dt = T_hor / N`` (they sum to N)."""
@@ -241,31 +337,67 @@ class MPCPlanner:
         lens = lens * N / lens.sum()
         return np.concatenate([[0.0], np.cumsum(lens)[:-1]]), lens
 
-    def _build(self) -> None:
+    def _build(self, on_build: Callable[[str], None] | None) -> None:
         s = self.s
         N, M = s.nodes, s.substeps
         self._nw = 18 * N
+        self._np = _NG + 2 * _NSIG * N
         self._g_block = 12 + _N_INTERIOR * (M - 1) + _N_END
-        Fn = self._node_function()
-        y, P, ts, tl, last = [Fn.sx_in(i) for i in range(5)]
-        g_n, c_n = Fn(y, P, ts, tl, last)
+        # plant integrator of one node (re-simulation) and one step (rollouts)
+        xi, ui, hi = ca.SX.sym("x", 12), ca.SX.sym("u", 6), ca.SX.sym("h")
+        xsub, xc = [], xi
+        for _ in range(M):
+            xc = rk4_step(xc, ui, self.params, hi / M)
+            xsub.append(xc)
+        Fint = ca.Function("mpc_int", [xi, ui, hi], [ca.horzcat(*xsub)])
+        Fstep = ca.Function("mpc_step", [xi, ui, hi], [rk4_step(xi, ui, self.params, hi)])
+        node_fns = [self._node_derivatives(False)]
+        if s.recapture:
+            node_fns.append(self._node_derivatives(True))
+        if s.jit:
+            flat = _compile([f for fs in node_fns for f in fs] + [Fint, Fstep], s.jit_flags,
+                            on_build, self)
+            node_fns = [flat[4 * i:4 * i + 4] for i in range(len(node_fns))]
+            Fint, Fstep = flat[-2:]
+        self._int, self._step = Fint, Fstep
+        (lbi, ubi), (lbe, ube) = self._path_bounds(True), self._path_bounds(False)
+        self._lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
+        self._ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
+        lbz, ubz = self._state_bounds()
+        self._lbw = np.tile(np.concatenate([lbz, self._ubv_u(-1)]), N)
+        self._ubw = np.tile(np.concatenate([ubz, self._ubv_u(+1)]), N)
+        self._variants = [self._assemble(*fs) for fs in node_fns]
+
+    def _node_derivatives(self, recap: bool) -> list[ca.Function]:
+        """The node function, its constraint Jacobian, cost gradient and Lagrangian Hessian."""
+        Fn = self._node_function(recap)
+        pre = "mpc_rnode" if recap else "mpc_node"
+        y, P, Pk, ts, tl, last = [Fn.sx_in(i) for i in range(6)]
+        g_n, c_n = Fn(y, P, Pk, ts, tl, last)
         lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g_n.numel())
         Jg_n = ca.jacobian(g_n, y)
         H_n = ca.tril(ca.hessian(lam_f * c_n + ca.dot(lam_g, g_n), y)[0])
-        Fj = ca.Function("mpc_node_jac", [y, P, ts, tl, last], [Jg_n])
-        Fgr = ca.Function("mpc_node_grad", [y, P, ts, tl, last], [ca.gradient(c_n, y)])
-        Fh = ca.Function("mpc_node_hess", [y, P, ts, tl, last, lam_f, lam_g], [H_n])
-        if s.jit:
-            Fn, Fj, Fgr, Fh = _compile([Fn, Fj, Fgr, Fh], s.jit_flags)
+        args_sx = [y, P, Pk, ts, tl, last]
+        Fj = ca.Function(pre + "_jac", args_sx, [Jg_n])
+        Fgr = ca.Function(pre + "_grad", args_sx, [ca.gradient(c_n, y)])
+        Fh = ca.Function(pre + "_hess", [*args_sx, lam_f, lam_g], [H_n])
+        return [Fn, Fj, Fgr, Fh]
+
+    def _assemble(self, Fn: Any, Fj: Any, Fgr: Any, Fh: Any) -> dict[str, Any]:
+        """Outer (MX) assembly over the nodes: IPOPT solvers (warm / cold) and ``fg``."""
+        s = self.s
+        N = s.nodes
         # --- outer (MX) assembly over the nodes --------------------------------------------
-        W, Pm = ca.MX.sym("x", self._nw), ca.MX.sym("p", _NP)
+        W, Pm = ca.MX.sym("x", self._nw), ca.MX.sym("p", self._np)
         Lf, Lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self._g_block * N)
         blk = ca.reshape(W, 18, N)
         Z, V = blk[0:12, :], blk[12:18, :]
-        x0s, ups = Pm[0:12] / ca.DM(_X_SCALE), Pm[19:25] / ca.DM(self._u_scale)
+        Pg = Pm[0:_NG]
+        PK = ca.reshape(Pm[_NG:], 2 * _NSIG, N)
+        x0s, ups = Pg[0:12] / ca.DM(_X_SCALE), Pg[12:18] / ca.DM(self._u_scale)
         Y = ca.vertcat(ca.horzcat(x0s, Z[:, 0:N - 1]), ca.horzcat(ups, V[:, 0:N - 1]), V, Z)
         t_s, t_l = self._node_times()
-        node_args = [Y, ca.repmat(Pm, 1, N), ca.DM(t_s).T, ca.DM(t_l).T,
+        node_args = [Y, ca.repmat(Pg, 1, N), PK, ca.DM(t_s).T, ca.DM(t_l).T,
                      ca.DM(np.r_[np.zeros(N - 1), 1.0]).T]
         G, C = Fn.map(N, "serial")(*node_args)
         f_expr, g_expr = ca.sum2(C), ca.vec(G)
@@ -287,6 +419,7 @@ class MPCPlanner:
         jac_g = ca.Function("nlp_jac_g", [W, Pm], [g_expr, jac], ["x", "p"], ["g", "jac_g_x"])
         hess_l = ca.Function("nlp_hess_l", [W, Pm, Lf, Lg], [hess],
                              ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        fg = ca.Function("nlp_fg", [W, Pm], [f_expr, g_expr])
         opts: dict[str, Any] = {
             "print_time": False, "grad_f": grad_f, "jac_g": jac_g, "calc_lam_p": False,
             "no_nlp_grad": True,
@@ -310,16 +443,8 @@ class MPCPlanner:
                      "ipopt.mu_init": s.mu_init_warm,
                      "ipopt.max_wall_time": s.max_solve_time_s,
                      "ipopt.max_iter": s.max_iter})
-        self._nlp, self._opts_cold, self._opts_warm = nlp, opts, warm
-        self._solver_cold = ca.nlpsol("mpc_cold", "ipopt", nlp, opts)
-        self._solver_warm = ca.nlpsol("mpc_warm", "ipopt", nlp, warm)
-        (lbi, ubi), (lbe, ube) = self._path_bounds(True), self._path_bounds(False)
-        self._lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
-        self._ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
-        lbz, ubz = self._state_bounds()
-        lbv = np.tile(np.concatenate([lbz, self._ubv_u(-1)]), N)
-        ubv = np.tile(np.concatenate([ubz, self._ubv_u(+1)]), N)
-        self._lbw, self._ubw = lbv, ubv
+        return {"cold": ca.nlpsol("mpc_cold", "ipopt", nlp, opts),
+                "warm": ca.nlpsol("mpc_warm", "ipopt", nlp, warm), "fg": fg}
 
     def _ubv_u(self, sign: int) -> np.ndarray:
         e, f = self.env, self.s.moment_fraction
@@ -335,8 +460,9 @@ class MPCPlanner:
         self._prev: _Solution | None = None
         self._prev_plan: Plan | None = None
         self._u_last = np.zeros(6)
-        self._t_multistart = -math.inf
         self._t_solved = -math.inf
+        self._t_detect = -math.inf
+        self._rejected = False
         self.horizon_policy.reset()
 
     def _unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -346,142 +472,267 @@ class MPCPlanner:
     def _pack(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         return np.hstack([X / _X_SCALE, U / self._u_scale]).ravel()
 
-    def _rollout(self, x0: np.ndarray, dt: float, roll: float, va: float,
-                 pitch: float) -> np.ndarray:
-        """Autopilot rollout at constant (roll, pitch, airspeed), node-averaged controls."""
-        N, M = self.s.nodes, self.s.substeps
-        h = dt / M
-        X, U = np.empty((N, 12)), np.empty((N, 6))
+    def _simulate(self, x0: np.ndarray, dt: float,
+                  U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate the node controls ``U`` with the planner's own integrator: the packed
+        consistent trajectory and the states at every sub-step, shape (N * M, 12)."""
+        N = self.s.nodes
+        _, lens = self._node_times()
         lo, hi = self._ubv_u(-1) * self._u_scale, self._ubv_u(1) * self._u_scale
-        x = x0.copy()
+        X, Uo, subs = np.empty((N, 12)), np.clip(U, lo, hi), []
+        x = np.asarray(x0, dtype=float)
         for k in range(N):
-            uk = np.clip(self.autopilot.control(x, roll, pitch, va), lo, hi)
+            xsub = np.asarray(self._int(x, Uo[k], dt * lens[k])).T
+            subs.append(xsub)
+            x = xsub[-1]
+            X[k] = x
+        return self._pack(X, Uo), np.vstack(subs)
+
+    def _rollout(self, x0: np.ndarray, dt: float, bank: float,
+                 va: float) -> tuple[np.ndarray, np.ndarray]:
+        """Autopilot rollout at constant bank, level pitch and airspeed ``va`` with the control
+        updated every sub-step: node-end states and node-averaged controls (packed; an initial
+        guess, not exactly consistent) and the sub-step states (N * M, 12)."""
+        N, M = self.s.nodes, self.s.substeps
+        _, lens = self._node_times()
+        lo, hi = self._ubv_u(-1) * self._u_scale, self._ubv_u(1) * self._u_scale
+        X, U, subs = np.empty((N, 12)), np.zeros((N, 6)), []
+        x = np.asarray(x0, dtype=float)
+        for k in range(N):
+            h = dt * lens[k] / M
             for _ in range(M):
-                x = rk4_step(x, uk, self.params, h)
-            X[k], U[k] = x, uk
-        return self._pack(X, U)
+                uk = np.clip(self.autopilot.control(x, bank, 0.0, va), lo, hi)
+                x = np.asarray(self._step(x, uk, h)).ravel()
+                U[k] += uk / M
+                subs.append(x)
+            X[k] = x
+        return self._pack(X, U), np.array(subs)
+
+    def _excess_ok(self, xsub: np.ndarray) -> tuple[bool, float]:
+        """Envelope check on sub-step states: (within the accept tolerances, total excess)."""
+        ex = self.env.excess(xsub.T)
+        s = self.s
+        bad, total = 0.0, 0.0
+        for k, v in ex.items():
+            if k.endswith("_N") or k.endswith("_Nm"):
+                continue
+            tol = (s.accept_excess_deg if k.endswith("_deg") or k.endswith("_degps") else
+                   s.accept_excess_mps if k.endswith("_mps") else s.accept_excess_m)
+            bad += max(v - tol, 0.0)
+            total += v
+        return bad == 0.0, total
+
+    def _n_check(self, dt: float) -> int:
+        """Nodes that cover what may be flown open loop (``max_open_loop_s`` + one replan)."""
+        t_s, lens = self._node_times()
+        ends = dt * (t_s + lens)
+        return int(min(self.s.nodes, np.searchsorted(ends, self.s.max_open_loop_s + 1.0) + 1))
+
+    def _score(self, var: dict[str, Any], name: str, w: np.ndarray, p: np.ndarray,
+               x0: np.ndarray, dt: float, lam_x: np.ndarray | None = None,
+               lam_g: np.ndarray | None = None, xsub: np.ndarray | None = None,
+               bank: float | None = None, va: float = 0.0) -> _Candidate:
+        """Smooth objective + penalty on path-row violations; envelope checked on the
+        sub-steps of the first nodes re-simulated from ``x0`` (or on the given ``xsub``)."""
+        f, g = var["fg"](w, p)
+        g = np.asarray(g).ravel().reshape(self.s.nodes, self._g_block)
+        lb = self._lbg.reshape(g.shape)
+        ub = self._ubg.reshape(g.shape)
+        viol = np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
+        defect = float(np.max(np.abs(g[:, :12])))
+        scale = np.where(np.isfinite(lb), np.abs(lb), 0.0) + np.where(np.isfinite(ub),
+                                                                      np.abs(ub), 0.0)
+        path = viol[:, 12:] / np.maximum(scale[:, 12:], 1.0)
+        if xsub is None:
+            _, U = self._unpack(w)
+            _, xsub = self._simulate(x0, dt, U[:self._n_check(dt)])
+        ok, excess = self._excess_ok(xsub)
+        return _Candidate(name, w, float(f) + 1e2 * float(np.sum(path)) + 1e3 * excess, ok,
+                          lam_x, lam_g, bank, va, defect)
 
     def _shifted(self, t: float, dt: float, x0: np.ndarray) -> _Solution | None:
         """Previous solution moved to the new node times (primal and dual)."""
         pv = self._prev
         if pv is None:
             return None
-        N = self.s.nodes
-        tk_new = t + dt * np.arange(1, N + 1)                   # state node times
-        tk_old = pv.t0 + pv.dt * np.arange(1, N + 1)
-        tu_new = t + dt * np.arange(N)                           # control node times
-        tu_old = pv.t0 + pv.dt * np.arange(N)
+        N, M = self.s.nodes, self.s.substeps
+        t_s, lens = self._node_times()
+        tk_new, tk_old = t + dt * (t_s + lens), pv.t0 + pv.dt * (t_s + lens)
+        tu_new, tu_old = t + dt * t_s, pv.t0 + pv.dt * t_s
         X, U = self._unpack(pv.w)
         Xn = np.stack([np.interp(tk_new, tk_old, X[:, i]) for i in range(12)], axis=1)
         iu = np.clip(np.searchsorted(tu_old, tu_new + 1e-9, side="right") - 1, 0, N - 1)
         Un = U[iu]
-        # tail beyond the old horizon: integrate with the held control
-        for k in range(N):
+        for k in range(N):   # tail beyond the old horizon: integrate with the held control
             if tk_new[k] > tk_old[-1] + 1e-9:
-                x = Xn[k - 1].copy() if k > 0 else x0.copy()
-                for _ in range(self.s.substeps):
-                    x = rk4_step(x, Un[k], self.params, dt / self.s.substeps)
-                Xn[k] = x
-        lx = pv.lam_x.reshape(N, 18)[iu].ravel()
-        lg = pv.lam_g.reshape(N, self._g_block)[iu].ravel()
+                x = Xn[k - 1] if k > 0 else x0
+                Xn[k] = np.asarray(self._int(x, Un[k], dt * lens[k]))[:, M - 1]
+        lx = pv.lam_x.reshape(N, 18)[iu].ravel() if pv.lam_x is not None else None
+        lg = pv.lam_g.reshape(N, self._g_block)[iu].ravel() if pv.lam_g is not None else None
         return _Solution(t, dt, self._pack(Xn, Un), lx, lg)
 
     def _params(self, x0: np.ndarray, target: TargetState, t: float, dt: float,
-                tau: float) -> np.ndarray:
+                tau: float, sigma: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """The NLP parameter vector (layout ``_PG``, then the sigma-point positions)."""
+        s, cam, e = self.s, self.camera, self.env
         # target predicted at constant speed and heading from the estimate at target.t (§V)
         vn = target.speed * math.cos(target.heading)
         ve = target.speed * math.sin(target.heading)
         lag = t - target.t
-        return np.concatenate([x0, [target.north + vn * lag, target.east + ve * lag,
-                                    target.down, vn, ve, dt, tau], self._u_last])
+        w = s.weights
+        rmax = cam.max_range if math.isfinite(cam.max_range) else _RANGE_INF
+        ma = s.margin_angle
+        pg = np.zeros(_NG)
+        pg[0:12], pg[12:18] = x0, self._u_last
+        vals = dict(dt=dt, tau=tau, elevation=cam.elevation, azimuth=cam.azimuth, fov=cam.fov,
+                    max_range=rmax, method=float(s.method), d0=s.d0, w_vis=w.visibility,
+                    w_centring=w.centring, w_cos=w.cos_xi, w_range=w.range,
+                    w_term_cos=w.terminal_cos_xi, w_term_range=w.terminal_range,
+                    w_rates=s.w_rates, w_du=s.w_du, w_vw=s.w_vw,
+                    tan_alpha_max=math.tan(e.alpha_max - ma),
+                    tan_alpha_min=math.tan(e.alpha_min + ma),
+                    sin2_beta=math.sin(e.beta_max - ma) ** 2,
+                    tg_n=target.north + vn * lag, tg_e=target.east + ve * lag,
+                    tg_d=target.down, tg_vn=vn, tg_ve=ve, rho=0.0,
+                    w_recapture=s.recapture_weight, tau_recapture=s.tau_recapture)
+        for k, v in vals.items():
+            pg[_I[k]] = v
+        pk = np.zeros((s.nodes, _NSIG, 2))
+        if sigma is not None:
+            pos, wts = sigma                    # (9, N, 2), (9,)
+            pg[_I["rho"]] = 1.0
+            pg[_I["w_sigma"]:_I["w_sigma"] + _NSIG] = wts
+            pk = np.transpose(pos, (1, 0, 2))
+        else:
+            pk[:] = [pg[_I["tg_n"]], pg[_I["tg_e"]]]
+        return np.concatenate([pg, pk.reshape(-1)])
+
+    def _sigma(self, t: float, dt: float, estimate: Estimate) -> tuple[np.ndarray, np.ndarray]:
+        """Sigma points of the predicted target distribution at the node ends."""
+        from boresight.estimation.ukf import sigma_point_forecast
+
+        t_s, lens = self._node_times()
+        times = np.r_[max(t, estimate.t), max(t, estimate.t) + dt * (t_s + lens)]
+        fc = sigma_point_forecast(estimate, times, self.s.recapture_process)
+        return np.asarray(fc.positions)[:, 1:, :], np.asarray(fc.weights)
+
+    def is_lost(self, t: float, estimate: Estimate | None) -> bool:
+        """The documented "target lost" rule (module doc); updates the detection clock."""
+        if estimate is None:
+            return False
+        if estimate.accepted is True:
+            self._t_detect = t
+        if not self.s.recapture:
+            return False
+        trace = float(estimate.cov[0, 0] + estimate.cov[1, 1])
+        return t - self._t_detect > self.s.recapture_after_s or trace > self.s.recapture_trace_m2
 
     def _solve(self, solver: Any, w0: np.ndarray, p: np.ndarray, lam_x: np.ndarray | None,
                lam_g: np.ndarray | None) -> dict[str, Any]:
         args = dict(x0=w0, p=p, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg)
-        if lam_x is not None:
+        if lam_x is not None and lam_g is not None:
             args.update(lam_x0=lam_x, lam_g0=lam_g)
         r = solver(**args)
         st = solver.stats()
         g = np.asarray(r["g"]).ravel()
         viol = float(np.max(np.maximum(self._lbg - g, 0) + np.maximum(g - self._ubg, 0)))
-        ok = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or (
-            viol < self.s.accept_violation and st["return_status"] in (
-                "Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded"))
-        status = st["return_status"] if ok else f"{st['return_status']} (viol {viol:.1e})"
+        ok = st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
         return {"w": np.asarray(r["x"]).ravel(), "f": float(r["f"]), "ok": ok, "viol": viol,
                 "lam_x": np.asarray(r["lam_x"]).ravel(), "lam_g": np.asarray(r["lam_g"]).ravel(),
-                "status": status, "iter": int(st["iter_count"]), "stats": st}
+                "status": st["return_status"], "iter": int(st["iter_count"]), "stats": st}
 
     # --- Planner protocol ---------------------------------------------------------------------
-    def plan(self, t: float, own_state: np.ndarray, target: TargetState) -> Plan:
+    def plan(self, t: float, own_state: np.ndarray, target: TargetState,
+             estimate: Estimate | None = None) -> Plan:
         t_start = time.perf_counter()
         s = self.s
         x0 = np.asarray(own_state, dtype=float)
         seen = bool(self.camera.sees(x0[:3], x0[6:9], target.p_ned))
+        lost = self.is_lost(t, estimate)
         T = float(self.horizon_policy.update(t, np.array([target.north, target.east]), seen))
         dt = T / s.nodes
         if self._prev_plan is not None:
             self._u_last = np.asarray(self._prev_plan.control(t - 1e-6, x0), dtype=float)
-        results: list[dict[str, Any]] = []
-        iters, warm_status = 0, "none"
+        iters, status = 0, "no solve"
         try:
-            warm = self._shifted(t, dt, x0)
-            if warm is not None:
-                r = self._solve(self._solver_warm, warm.w, self._params(x0, target, t, dt, s.tau),
-                                warm.lam_x, warm.lam_g)
-                iters += r["iter"]
-                results.append(r)
-                warm_status = r["status"]
-            lost = (not seen and t - self._t_multistart >= s.lost_multistart_period_s)
-            if warm is None or s.multistart == "always" or (s.multistart == "lost" and lost):
-                self._t_multistart = t
-                iters += self._multistart(x0, target, t, dt, results)
+            recap = lost and estimate is not None and len(self._variants) > 1
+            var = self._variants[1 if recap else 0]
+            sigma = self._sigma(t, dt, estimate) if recap else None
+            p = self._params(x0, target, t, dt, s.tau, sigma)
+            cands = self._candidates(var, t, dt, x0, p, seen, lost)
+            best = min(cands, key=lambda c: c.score)
+            start = best
+            if cands[0].name == "shifted" and cands[0].score <= best.score + s.switch_margin:
+                start = cands[0]
+            warm = start.lam_x is not None
+            r = self._solve(var["warm" if warm else "cold"], start.w,
+                            p if warm else self._params(x0, target, t, dt, s.tau_cold, sigma),
+                            start.lam_x, start.lam_g)
+            iters, status = r["iter"], r["status"]
+            flown, keep = None, False
+            if np.all(np.isfinite(r["w"])):
+                sol = self._score(var, "solve", r["w"], p, x0, dt, r["lam_x"], r["lam_g"])
+                if sol.ok and (r["ok"] or (sol.defect < s.accept_defect
+                                           and sol.score <= start.score)):
+                    flown = sol
+                # the iterate (even unconverged) is the next warm start: work carries over
+                keep = r["ok"] or sol.defect < 0.1
+                if keep:
+                    self._prev = _Solution(t, dt, r["w"], r["lam_x"], r["lam_g"])
+            if flown is None:
+                usable = [c for c in cands if c.ok and (c.bank is not None
+                                                         or c.defect < s.accept_defect)]
+                if not usable:
+                    raise RuntimeError(f"no candidate within the envelope ({status})")
+                flown = min(usable, key=lambda c: c.score)
+                if not keep:
+                    self._prev = _Solution(t, dt, flown.w, flown.lam_x, flown.lam_g)
+            self._rejected = flown.name != "solve"
+            info = {"objective": flown.score, "start": start.name, "flown": flown.name,
+                    "seen": float(seen), "recapture": float(recap), "candidates": len(cands)}
         except Exception as exc:  # noqa: BLE001 - a planner must never raise
-            results.append({"ok": False, "status": f"exception: {exc}", "iter": 0})
-        good = [r for r in results if r["ok"]]
-        if good:
-            best = min(good, key=lambda r: r["f"])
-            self._prev = _Solution(t, dt, best["w"], best["lam_x"], best["lam_g"])
-            X, U = self._unpack(best["w"])
-            plan = Plan(t0=t, horizon_s=T, node_dt=dt, controls=U,
-                        predicted_states=np.vstack([x0, X]),
-                        stats=SolverStats(time_s=time.perf_counter() - t_start,
-                                          iterations=iters, status=best["status"]),
-                        info={"objective": best["f"], "starts": float(len(results)),
-                              "warm_status": warm_status,
-                              "seen": float(seen), "max_violation": best["viol"]})
-            self._prev_plan = plan
-            self._t_solved = t
-            return plan
-        # keep a nearly feasible iterate as the next warm start (it is usually close)
-        near = [r for r in results if "w" in r and np.isfinite(r["viol"])
-                and r["viol"] < s.keep_violation]
-        self._prev = (_Solution(t, dt, near[0]["w"], near[0]["lam_x"], near[0]["lam_g"])
-                      if near else None)
-        status = results[-1]["status"] if results else "no solve"
-        return self._fallback_plan(t, x0, target, t_start, iters, status)
+            self._rejected = True
+            return self._fallback_plan(t, x0, target, t_start, iters, f"exception: {exc}")
+        X, U = self._unpack(flown.w)
+        st = status if flown.name == "solve" else f"{flown.name} ({status})"
+        feedback = None
+        if flown.bank is not None:    # a rollout guess is flown as its own autopilot law
+            ap, bank, va = self.autopilot, flown.bank, flown.va
 
-    def _multistart(self, x0: np.ndarray, target: TargetState, t: float, dt: float,
-                    results: list[dict[str, Any]]) -> int:
-        """Cold solves from constant-bank autopilot rollouts (soft tau), each polished with
-        the sharp visibility; appends to ``results`` and returns the iterations used."""
-        s, iters = self.s, 0
-        va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
-                           self.env.airspeed_max - 2))
-        p_cold = self._params(x0, target, t, dt, s.tau_cold)
-        banks = s.bank_guesses if s.multistart != "never" else s.bank_guesses[:1]
-        for bank in banks:
-            r = self._solve(self._solver_cold, self._rollout(x0, dt, bank, va, 0.0), p_cold,
-                            None, None)
-            iters += r["iter"]
-            if r["ok"]:  # polish with the sharp visibility
-                r2 = self._solve(self._solver_warm, r["w"], self._params(x0, target, t, dt, s.tau),
-                                 r["lam_x"], r["lam_g"])
-                iters += r2["iter"]
-                if r2["ok"]:
-                    r = r2
-            results.append(r)
-        return iters
+            def feedback(tk: float, x: np.ndarray) -> np.ndarray:
+                return ap.control(x, bank, 0.0, va)
+
+        plan = Plan(t0=t, horizon_s=T, node_dt=dt, controls=U, feedback=feedback,
+                    predicted_states=np.vstack([x0, X]),
+                    stats=SolverStats(time_s=time.perf_counter() - t_start, iterations=iters,
+                                      status=st, success=flown.name == "solve"),
+                    info=info)
+        if s.node_growth != 1.0:   # Plan takes a uniform control grid
+            lens = self._node_times()[1]
+            plan.controls = _resample_uniform(U, dt, lens)
+            plan.node_dt = dt * float(np.min(lens))
+            plan.predicted_states = None
+        self._prev_plan = plan
+        self._t_solved = t
+        return plan
+
+    def _candidates(self, var: dict[str, Any], t: float, dt: float, x0: np.ndarray,
+                    p: np.ndarray, seen: bool, lost: bool) -> list[_Candidate]:
+        """Scored candidates: the shifted previous solution first, then autopilot rollouts."""
+        s = self.s
+        out = []
+        sh = self._shifted(t, dt, x0)
+        if sh is not None:
+            out.append(self._score(var, "shifted", sh.w, p, x0, dt, sh.lam_x, sh.lam_g))
+        if sh is None or s.guesses == "always" or (
+                s.guesses == "lost" and (not seen or lost or self._rejected)):
+            va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
+                               self.env.airspeed_max - 2))
+            for bank in s.bank_guesses if s.guesses != "never" else s.bank_guesses[:1]:
+                w, xsub = self._rollout(x0, dt, bank, va)
+                out.append(self._score(var, f"guess {math.degrees(bank):+.0f}", w, p, x0, dt,
+                                       xsub=xsub, bank=bank, va=va))
+        return out
 
     def _fallback_plan(self, t: float, x0: np.ndarray, target: TargetState, t_start: float,
                        iters: int, status: str) -> Plan:
@@ -509,6 +760,25 @@ class MPCPlanner:
                                       status=f"fallback {self.fallback.name} ({status})",
                                       success=False, fallback=True),
                     info={"fallback": 2.0})
+
+
+def _resample_uniform(U: np.ndarray, dt: float, lens: np.ndarray) -> np.ndarray:
+    """Controls of a non-uniform node grid on a uniform grid of ``dt * min(lens)``."""
+    h = dt * float(np.min(lens))
+    ends = dt * np.cumsum(lens)
+    tk = h * np.arange(int(round(ends[-1] / h)))
+    return U[np.clip(np.searchsorted(ends, tk + 1e-9, side="right"), 0, len(U) - 1)]
+
+
+def warmup(params: AircraftParams | None = None, settings: MPCSettings | None = None,
+           on_build: Callable[[str], None] | None = None) -> float:
+    """Build (and, if not cached, compile) the solver for ``params``/``settings`` once, so
+    later planners start instantly. Returns the build time [s]. Any envelope/camera works:
+    they are NLP parameters."""
+    pl = MPCPlanner(params or AircraftParams.aerosonde(), Envelope(),
+                    Camera(elevation=math.radians(90.0), fov=math.radians(60.0)), settings,
+                    on_build=on_build)
+    return pl.build_time_s
 
 
 # --- assembly and code generation helpers -----------------------------------------------------
@@ -559,9 +829,12 @@ def _cache_dir() -> Path:
     return d
 
 
-def _compile(funcs: list[ca.Function], flags: str) -> list[ca.Function]:
-    """C code of each function compiled with gcc (in parallel) into a content-addressed cache;
-    the VM functions are returned unchanged if compilation fails."""
+def _compile(funcs: list[ca.Function], flags: str,
+             on_build: Callable[[str], None] | None = None,
+             owner: Any = None) -> list[ca.Function]:
+    """C code of each function compiled with gcc (in parallel, silently) into a
+    content-addressed cache; ``on_build(message)`` is called before gcc starts and
+    ``owner.compiled_now`` set. The VM functions are returned unchanged if compilation fails."""
     try:
         jobs, out = [], []
         for f in funcs:
@@ -571,17 +844,27 @@ def _compile(funcs: list[ca.Function], flags: str) -> list[ca.Function]:
             key = hashlib.sha1((code + flags + ca.__version__).encode()).hexdigest()[:16]
             so = _cache_dir() / f"{f.name()}_{key}.so"
             if not so.exists():
-                c_path = so.with_suffix(".c")
+                if not jobs and on_build is not None:
+                    on_build("compiling the MPC solver once for this machine (~60 s; cached in "
+                             f"{_cache_dir()})")
+                c_path = so.with_suffix(f".{os.getpid()}.c")
                 c_path.write_text(code)
                 tmp = so.with_suffix(f".{os.getpid()}.tmp")
                 jobs.append((subprocess.Popen(["gcc", *flags.split(), "-fPIC", "-shared",
-                                               str(c_path), "-o", str(tmp), "-lm"]), tmp, so))
+                                               str(c_path), "-o", str(tmp), "-lm"],
+                                              stdout=subprocess.DEVNULL,
+                                              stderr=subprocess.PIPE), tmp, so, c_path))
             out.append((f.name(), so))
-        for proc, tmp, so in jobs:
-            if proc.wait() != 0:
-                raise RuntimeError("gcc failed")
+        if jobs and owner is not None:
+            owner.compiled_now = True
+        for proc, tmp, so, c_path in jobs:
+            _, err = proc.communicate()
+            c_path.unlink(missing_ok=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"gcc failed: {err.decode(errors='replace')[-500:]}")
             os.replace(tmp, so)
-            so.with_suffix(".c").unlink(missing_ok=True)
+        if jobs and on_build is not None:
+            on_build("MPC solver compiled")
         return [ca.external(name, str(so)) for name, so in out]
     except Exception:  # noqa: BLE001 - fall back to the CasADi virtual machine
         return funcs

@@ -164,4 +164,4 @@ def build_setup(sc: Scenario) -> Setup:
     return Setup(name=sc.name, params=params, envelope=env, camera=cam, target=target,
                  planner=planner, x0=x0, duration=sc.duration_s, dt=sc.sim.dt_s,
                  replan_period=sc.planner.replan_period_s, objective_method=sc.objective.method,
-                 sensing=sensing)
+                 sensing=sensing, description=sc.description)

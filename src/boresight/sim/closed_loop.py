@@ -45,6 +45,7 @@ class Setup:
     replan_period: float = 1.0
     objective_method: int = 2
     sensing: Sensing | None = None  # None: the planner is given the true target state
+    description: str = ""
 
 
 @dataclass
