@@ -9,6 +9,7 @@ A YAML file, a built-in name and ``--set key.path=value`` overrides all end as o
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -414,32 +415,44 @@ def format_validation_error(exc: ValidationError) -> str:
     return "; ".join(items)
 
 
-def _read_raw(source: str) -> tuple[dict[str, Any], str, Path | None]:
-    if source in builtin_names():
-        text, label, base = _builtin_text(source), source, None
+def read_settings_source(source: str, what: str, builtins: list[str],
+                         builtin_text: Callable[[str], str],
+                         error: type[ValueError]) -> tuple[dict[str, Any], str, Path | None]:
+    """Raw settings mapping of a built-in name or a YAML file, with one-line errors.
+
+    Returns ``(data, label, folder)``; ``folder`` (None for built-ins) anchors relative paths.
+    Shared by scenarios and studies.
+    """
+    path = Path(source)
+    if source in builtins and not path.is_file():
+        text, label, base = builtin_text(source), source, None
     else:
-        path = Path(source)
-        if not path.exists():
-            raise ScenarioError(f"scenario {source!r}: no such file and no built-in of that "
-                                f"name (built-ins: {', '.join(builtin_names())})")
+        if not path.is_file():
+            raise error(f"{what} {source!r}: no such file and no built-in of that "
+                        f"name (built-ins: {', '.join(builtins)})")
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"scenario {source!r}: cannot read ({exc})") from None
+            raise error(f"{what} {source!r}: cannot read ({exc})") from None
         label, base = str(path), path.resolve().parent
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
-        raise ScenarioError(f"scenario {label!r}: not valid YAML{where}: "
-                            f"{getattr(exc, 'problem', exc)}") from None
+        raise error(f"{what} {label!r}: not valid YAML{where}: "
+                    f"{getattr(exc, 'problem', exc)}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ScenarioError(f"scenario {label!r}: expected a mapping of settings at the top "
-                            f"level, got {type(data).__name__}")
+        raise error(f"{what} {label!r}: expected a mapping of settings at the top level, "
+                    f"got {type(data).__name__}")
     return data, label, base
+
+
+def _read_raw(source: str) -> tuple[dict[str, Any], str, Path | None]:
+    return read_settings_source(source, "scenario", builtin_names(), _builtin_text,
+                                ScenarioError)
 
 
 def load_scenario(source: str | None = None, overrides: list[str] | None = None) -> Scenario:

@@ -227,30 +227,12 @@ def builtin_study_names() -> list[str]:
 
 
 def _read(source: str) -> tuple[dict[str, Any], str, Path | None]:
-    path = Path(source)
-    if source in builtin_study_names() and not path.exists():
-        text = (resources.files("boresight.studies") / "builtin" / f"{source}.yaml").read_text()
-        label, folder = source, None
-    else:
-        if not path.is_file():
-            raise StudyError(f"study {source!r}: no such file and no built-in of that name "
-                             f"(built-ins: {', '.join(builtin_study_names())})")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise StudyError(f"study {source!r}: cannot read ({exc})") from None
-        label, folder = str(path), path.resolve().parent
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise StudyError(f"study {label!r}: not valid YAML{where}: "
-                         f"{getattr(exc, 'problem', exc)}") from None
-    if not isinstance(data, dict):
-        raise StudyError(f"study {label!r}: expected a mapping of settings at the top level, "
-                         f"got {type(data).__name__}")
-    return data, label, folder
+    from boresight.sim.scenario import read_settings_source
+
+    def text(name: str) -> str:
+        return (resources.files("boresight.studies") / "builtin" / f"{name}.yaml").read_text()
+
+    return read_settings_source(source, "study", builtin_study_names(), text, StudyError)
 
 
 def load_study(source: str, overrides: list[str] | None = None,
