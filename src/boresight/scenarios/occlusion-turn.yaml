@@ -3,11 +3,15 @@
 # although the target may be geometrically in view. The filter (UKF) keeps predicting straight
 # on; the question is how fast the aircraft finds the target again.
 name: occlusion-turn
-description: "Target turns while under cover (13 s without detections); UKF on camera pixels"
+description: "Target turns while under cover (13 s without detections); UKF, MPC with recapture"
 duration_s: 100
 initial: {north_m: -150, east_m: -60, altitude_m: 120, airspeed_mps: 22, heading_deg: 0}
 camera: {elevation_deg: 90, fov_deg: 60, max_range_m: 600}
 target: {kind: waypoints, speed_mps: 6, points: [[0, 0], [300, 0], [300, 600]]}
 occlusions: [{north_m: 300, east_m: 0, radius_m: 40}]
 estimator: {kind: ukf, sigma_px: 2}
-planner: {kind: baseline, baseline: {airspeed_mps: 16}}
+planner:
+  kind: mpc
+  horizon: {kind: dynamic, max_s: 20, min_s: 12}
+  mpc: {recapture: true}
+  baseline: {airspeed_mps: 16}
