@@ -9,6 +9,7 @@ import pytest
 
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.camera import Camera
+from boresight.estimation.base import Estimate
 from boresight.planning.horizon import DynamicHorizon, FixedHorizon
 from boresight.planning.mpc import MPCPlanner, MPCSettings
 from boresight.sim.closed_loop import Setup, initial_state, simulate
@@ -43,7 +44,7 @@ def closed_loop_run(parts):
 
 def test_closed_loop_keeps_slow_target_in_view(closed_loop_run):
     run = closed_loop_run
-    # measured 0.815 for this setup (the baseline pursuit planner gets 0.187)
+    # measured 0.83-0.84 for this setup (the baseline pursuit planner gets 0.187)
     assert np.mean(run.visible) > 0.7
     stats = run.replans
     assert len(stats) == 25
@@ -81,16 +82,19 @@ def test_plan_matches_plant(parts):
     assert np.max(err[6:9]) < 0.01      # rad
 
 
-def test_fallback_on_solver_failure(parts):
-    # zero iterations and no tolerance for the unconverged initial guess: every solve fails
-    bad = MPCSettings(nodes=10, substeps=2, jit=False, max_iter=0, max_cold_iter=0,
-                      accept_violation=0.0, keep_violation=0.0)
+def test_failed_solve_flies_best_candidate(parts):
+    # zero iterations: the solve never converges; the unconverged iterate (here the best
+    # scored rollout itself) or the best candidate is flown, within the envelope, and the plan
+    # says so (not a success, not a fallback)
+    bad = MPCSettings(nodes=10, substeps=2, jit=False, max_iter=0, max_cold_iter=0)
     planner = _planner(parts, bad)
     x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
     tgt = Straight(0.0, 0.0, 4.0, 0.0).state(0.0)
     plan = planner.plan(0.0, x0, tgt)
-    assert plan.stats.fallback and not plan.stats.success
+    assert not plan.stats.success and not plan.stats.fallback
     assert "Maximum_Iterations_Exceeded" in plan.stats.status
+    assert plan.info["flown"] in ("solve", "guess +0", "guess +35", "guess -35")
+    assert plan.info["candidates"] == 3
     u = plan.control(0.0, x0)
     assert u.shape == (6,) and np.all(np.isfinite(u))
 
@@ -105,10 +109,83 @@ def test_fallback_on_exception_uses_shifted_plan_then_baseline(parts, monkeypatc
     def boom(*args, **kwargs):
         raise RuntimeError("injected")
 
-    monkeypatch.setattr(planner, "_solve", boom)
+    monkeypatch.setattr(planner, "_candidates", boom)
     second = planner.plan(1.0, first.predicted_states[1], tg.state(1.0))
     assert second.stats.fallback and "shifted" in second.stats.status
-    np.testing.assert_allclose(second.control(1.0, x0), first.controls[1])
+    assert "injected" in second.stats.status
+    np.testing.assert_allclose(second.control(1.0, x0), first.control(1.0 + 1e-9, x0))
     late = planner.plan(9.0, first.predicted_states[1], tg.state(9.0))   # too old to shift
     assert late.stats.fallback and "fallback" in late.stats.status
     assert np.all(np.isfinite(late.control(9.0, first.predicted_states[1])))
+
+
+def test_parameters_not_constants(parts):
+    # one built planner serves another camera mount / fov / range / envelope: only the
+    # parameter vector and the bounds change (nothing is rebuilt)
+    params, env, cam = parts
+    planner = _planner(parts)
+    side = Camera(elevation=math.radians(30.0), azimuth=math.radians(90.0),
+                  fov=math.radians(50.0), max_range=400.0)
+    planner.camera = side
+    x0 = initial_state(north=0.0, east=-150.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    tgt = Straight(0.0, 0.0, 0.0, 0.0).state(0.0)
+    p = planner._params(x0, tgt, 0.0, 1.0, 0.05)
+    from boresight.planning.mpc import _I
+    assert p[_I["elevation"]] == pytest.approx(math.radians(30.0))
+    assert p[_I["azimuth"]] == pytest.approx(math.radians(90.0))
+    assert p[_I["fov"]] == pytest.approx(math.radians(50.0))
+    assert p[_I["max_range"]] == 400.0
+    plan = planner.plan(0.0, x0, tgt)
+    assert not plan.stats.fallback
+
+
+def test_lost_rule(parts):
+    planner = _planner(parts)
+    P = np.diag([4.0, 4.0, 1.0, 0.01])
+    seen = Estimate(t=0.0, mean=[0, 0, 5, 0], cov=P, accepted=True)
+    unseen = Estimate(t=1.0, mean=[5, 0, 5, 0], cov=P, accepted=None)
+    assert not planner.is_lost(0.0, seen)
+    assert not planner.is_lost(1.0, unseen)        # 1 s without a detection: not yet
+    assert planner.is_lost(2.5, unseen)            # > recapture_after_s = 2 s
+    wide = Estimate(t=0.0, mean=[0, 0, 5, 0], cov=np.diag([300.0, 300.0, 1, 0.1]),
+                    accepted=True)
+    assert planner.is_lost(0.0, wide)              # trace 600 m^2 > 400 m^2
+    off = _planner(parts, MPCSettings(nodes=10, substeps=2, jit=False, recapture=False))
+    assert not off.is_lost(0.0, wide)
+    assert off.is_lost(10.0, None) is False
+
+
+def _expected_view(planner, plan, sigma_pos, weights):
+    """Exact expected in-view fraction of the plan's node states over the sigma points."""
+    cam = planner.camera
+    X = plan.predicted_states[1:]
+    tot = 0.0
+    for i in range(sigma_pos.shape[0]):
+        vis = [cam.sees(X[k, :3], X[k, 6:9], np.r_[sigma_pos[i, k], 0.0])
+               for k in range(X.shape[0])]
+        tot += weights[i] * np.mean(vis)
+    return tot
+
+
+def test_recapture_flies_toward_likely_target(parts):
+    """Target last seen going north, then unseen for 3 s with an uncertain heading (it may
+    have turned): the sigma-point objective keeps more of the predicted distribution in view
+    than the mean-only objective, and the rule switches to it."""
+    params, env, cam = parts
+    x0 = initial_state(north=-60.0, east=0.0, altitude=80.0, airspeed=20.0, heading=0.0)
+    est = Estimate(t=0.0, mean=[0.0, 0.0, 5.0, 0.0],
+                   cov=np.diag([900.0, 900.0, 1.0, math.radians(90.0) ** 2]), accepted=False)
+    belief = est.to_target_state()
+    on = _planner(parts)
+    on._t_detect = -3.0
+    off = _planner(parts, MPCSettings(nodes=10, substeps=2, jit=False, max_solve_time_s=1.0,
+                                      max_cold_solve_time_s=2.0, recapture=False))
+    p_on = on.plan(0.0, x0, belief, estimate=est)
+    p_off = off.plan(0.0, x0, belief, estimate=est)
+    assert p_on.info["recapture"] == 1.0 and p_off.info["recapture"] == 0.0
+    pos, w = on._sigma(0.0, p_on.node_dt, est)
+    assert pos.shape == (9, 10, 2) and w.sum() == pytest.approx(1.0)
+    e_on = _expected_view(on, p_on, pos, w)
+    e_off = _expected_view(on, p_off, pos, w)
+    # measured 0.79 (sigma points) vs 0.60 (mean only)
+    assert e_on > e_off + 0.1

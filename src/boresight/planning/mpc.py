@@ -114,11 +114,15 @@ class MPCSettings:
         call, target not in view, recapture, or after a rejected solve), "never".
     bank_guesses : constant-bank autopilot rollouts scored as candidates [rad].
     switch_margin : a guess replaces the shifted plan only if it scores better by this much.
+    rollout_update : the rollouts update the autopilot control every this many sub-steps.
     max_iter, max_cold_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy :
         IPOPT options (``max_iter`` for warm-started, ``max_cold_iter`` for cold solves).
     max_solve_time_s, max_cold_solve_time_s : IPOPT wall-time caps of warm / cold solves (one
         solve per replan).
     mu_init_warm : IPOPT's initial barrier parameter for warm-started solves.
+    first_multistart, max_first_solve_time_s : at the first call (and after the fallback
+        planner flew) solve from every guess, each capped at this time, and keep the best (the
+        only replan allowed to exceed ~80 ms).
     jit, jit_flags : compile the node functions with gcc (cached on disk).
     accept_excess_deg, accept_excess_mps, accept_excess_m : largest envelope excess on the
         sub-step grid (angles and rates / airspeed / altitude) of a plan that is flown.
@@ -149,16 +153,19 @@ class MPCSettings:
     guesses: str = "lost"
     bank_guesses: tuple[float, ...] = (0.0, math.radians(35.0), -math.radians(35.0))
     switch_margin: float = 0.5
+    rollout_update: int = 1
     max_iter: int = 60
     max_cold_iter: int = 300
     tol: float = 1e-4
-    acceptable_tol: float = 1e-2
-    acceptable_iter: int = 3
+    acceptable_tol: float = 5e-2
+    acceptable_iter: int = 1
     hessian: str = "exact"
     mu_strategy: str = "monotone"
     max_solve_time_s: float = 0.06
     max_cold_solve_time_s: float = 0.045
     mu_init_warm: float = 1e-3
+    first_multistart: bool = True
+    max_first_solve_time_s: float = 1.0
     jit: bool = True
     jit_flags: str = "-O1"
     accept_excess_deg: float = 0.5
@@ -443,7 +450,10 @@ class MPCPlanner:
                      "ipopt.mu_init": s.mu_init_warm,
                      "ipopt.max_wall_time": s.max_solve_time_s,
                      "ipopt.max_iter": s.max_iter})
+        first = dict(opts)
+        first["ipopt.max_wall_time"] = s.max_first_solve_time_s
         return {"cold": ca.nlpsol("mpc_cold", "ipopt", nlp, opts),
+                "first": ca.nlpsol("mpc_first", "ipopt", nlp, first),
                 "warm": ca.nlpsol("mpc_warm", "ipopt", nlp, warm), "fg": fg}
 
     def _ubv_u(self, sign: int) -> np.ndarray:
@@ -474,9 +484,9 @@ class MPCPlanner:
 
     def _simulate(self, x0: np.ndarray, dt: float,
                   U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Integrate the node controls ``U`` with the planner's own integrator: the packed
-        consistent trajectory and the states at every sub-step, shape (N * M, 12)."""
-        N = self.s.nodes
+        """Integrate the node controls ``U`` (the first ``len(U)`` nodes) with the planner's
+        own integrator: packed states/controls and the sub-step states, (len(U) * M, 12)."""
+        N = len(U)
         _, lens = self._node_times()
         lo, hi = self._ubv_u(-1) * self._u_scale, self._ubv_u(1) * self._u_scale
         X, Uo, subs = np.empty((N, 12)), np.clip(U, lo, hi), []
@@ -491,8 +501,8 @@ class MPCPlanner:
     def _rollout(self, x0: np.ndarray, dt: float, bank: float,
                  va: float) -> tuple[np.ndarray, np.ndarray]:
         """Autopilot rollout at constant bank, level pitch and airspeed ``va`` with the control
-        updated every sub-step: node-end states and node-averaged controls (packed; an initial
-        guess, not exactly consistent) and the sub-step states (N * M, 12)."""
+        updated every ``rollout_update`` sub-steps: node-end states and node-averaged controls
+        (packed; an initial guess, not exactly consistent) and the sub-step states."""
         N, M = self.s.nodes, self.s.substeps
         _, lens = self._node_times()
         lo, hi = self._ubv_u(-1) * self._u_scale, self._ubv_u(1) * self._u_scale
@@ -500,8 +510,9 @@ class MPCPlanner:
         x = np.asarray(x0, dtype=float)
         for k in range(N):
             h = dt * lens[k] / M
-            for _ in range(M):
-                uk = np.clip(self.autopilot.control(x, bank, 0.0, va), lo, hi)
+            for j in range(M):
+                if j % self.s.rollout_update == 0:
+                    uk = np.clip(self.autopilot.control(x, bank, 0.0, va), lo, hi)
                 x = np.asarray(self._step(x, uk, h)).ravel()
                 U[k] += uk / M
                 subs.append(x)
@@ -665,9 +676,17 @@ class MPCPlanner:
             if cands[0].name == "shifted" and cands[0].score <= best.score + s.switch_margin:
                 start = cands[0]
             warm = start.lam_x is not None
-            r = self._solve(var["warm" if warm else "cold"], start.w,
-                            p if warm else self._params(x0, target, t, dt, s.tau_cold, sigma),
-                            start.lam_x, start.lam_g)
+            p_cold = self._params(x0, target, t, dt, s.tau_cold, sigma)
+            if self._prev is None and s.first_multistart:
+                # first call (or after the fallback planner): every guess is solved (the
+                # "first" solver, capped at max_first_solve_time_s each) and the best kept
+                rs = [self._solve(var["first"], c.w, p_cold, None, None) for c in cands]
+                good = [x for x in rs if x["ok"]] or rs
+                r = min(good, key=lambda x: x["f"])
+                r["iter"] = sum(x["iter"] for x in rs)
+            else:
+                r = self._solve(var["warm" if warm else "cold"], start.w,
+                                p if warm else p_cold, start.lam_x, start.lam_g)
             iters, status = r["iter"], r["status"]
             flown, keep = None, False
             if np.all(np.isfinite(r["w"])):
@@ -688,6 +707,7 @@ class MPCPlanner:
                 if not keep:
                     self._prev = _Solution(t, dt, flown.w, flown.lam_x, flown.lam_g)
             self._rejected = flown.name != "solve"
+            converged = flown.name == "solve" and r["ok"]
             info = {"objective": flown.score, "start": start.name, "flown": flown.name,
                     "seen": float(seen), "recapture": float(recap), "candidates": len(cands)}
         except Exception as exc:  # noqa: BLE001 - a planner must never raise
@@ -705,7 +725,7 @@ class MPCPlanner:
         plan = Plan(t0=t, horizon_s=T, node_dt=dt, controls=U, feedback=feedback,
                     predicted_states=np.vstack([x0, X]),
                     stats=SolverStats(time_s=time.perf_counter() - t_start, iterations=iters,
-                                      status=st, success=flown.name == "solve"),
+                                      status=st, success=converged),
                     info=info)
         if s.node_growth != 1.0:   # Plan takes a uniform control grid
             lens = self._node_times()[1]
