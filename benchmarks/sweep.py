@@ -2,7 +2,7 @@
 of 2 local workers (real ``dask scheduler`` / ``dask worker`` subprocesses on 127.0.0.1), and the
 per-case overhead Dask adds. Writes JSON (default ``benchmarks/results/sweep.json``)::
 
-    .venv/bin/python benchmarks/sweep.py [--cases 16] [--duration 20] [--out FILE]
+    python benchmarks/sweep.py [--cases 12] [--duration 30] [--base paper-sine] [--out FILE]
 
 Per executor: wall time of the whole sweep (pool start-up / client connection included),
 throughput over the wall time and in steady state (first to last completion), the case compute
@@ -29,9 +29,9 @@ from boresight.studies.runner import DaskExecutor
 from boresight.studies.spec import Study
 
 
-def bench_study(n_cases: int, duration_s: float) -> Study:
+def bench_study(n_cases: int, duration_s: float, base: str = "paper-sine") -> Study:
     seeds = max(1, n_cases // 4)
-    return Study(name="bench", base="sine", grid={"camera.elevation_deg": [30, 60, 90, 120]},
+    return Study(name="bench", base=base, grid={"camera.elevation_deg": [30, 60, 90, 120]},
                  seeds=list(range(seeds)), overrides=[f"duration_s={duration_s:g}"],
                  random_initial={"initial.heading_deg": {"low": -45, "high": 45}})
 
@@ -61,11 +61,12 @@ def measure(study: Study, executor, workers: int, label: str) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=16)
-    ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per case")
+    ap.add_argument("--cases", type=int, default=12)
+    ap.add_argument("--duration", type=float, default=30.0, help="simulated seconds per case")
+    ap.add_argument("--base", default="paper-sine", help="base scenario of every case")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "sweep.json")
     args = ap.parse_args()
-    study = bench_study(args.cases, args.duration)
+    study = bench_study(args.cases, args.duration, args.base)
     runs = [measure(study, LocalPool(1), 1, "local pool"),
             measure(study, LocalPool(2), 2, "local pool")]
     with local_dask_cluster(n_workers=2) as address:
