@@ -128,3 +128,20 @@ def test_estimators_command_writes_table(tmp_path):
     assert (out / "fig5.png").stat().st_size > 10_000
     assert (out / "table.csv").read_text().startswith("filter,seeds,avg_n (m)")
     assert "EKF" in r.stdout and "UKF" in r.stdout
+
+
+def test_mpc_scenario_runs_and_records_the_dynamic_horizon(tmp_path):
+    out = tmp_path / "mpc"
+    r = cli("run", "paper-straight", "--no-figures", "--out", str(out), "--set",
+            "duration_s=6", "--set", "planner.mpc.jit=false", "--set", "estimator.kind=truth")
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["planner"] == "mpc" and m["replan"]["count"] == 6
+    import numpy as np
+
+    data = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    h = data["horizon_s"]
+    assert np.all(np.isfinite(h)) and np.all((h >= 12 - 1e-9) & (h <= 20 + 1e-9))
+    replans = json.loads((out / "replans.json").read_text())
+    assert [rp["horizon_s"] for rp in replans] == pytest.approx(
+        [h[int(round(rp["t"] / 0.02))] for rp in replans])

@@ -144,7 +144,8 @@ def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Came
                              period=sc.planner.replan_period_s))
     m, o = sc.planner.mpc, sc.objective
     wanted = dict(nodes=m.nodes, substeps=m.substeps, tau=m.tau,
-                  max_solve_time_s=m.max_solve_time_s, recapture=m.recapture, method=o.method,
+                  max_solve_time_s=m.max_solve_time_s, recapture=m.recapture, jit=m.jit,
+                  method=o.method,
                   d0=o.d0_m, weights=ObjectiveWeights(**o.weights.model_dump()))
     known = {f.name for f in dataclasses.fields(MPCSettings)}
     settings = MPCSettings(**{k: v for k, v in wanted.items() if k in known})

@@ -272,6 +272,8 @@ class MPCSpec(_Model):
     recapture: bool = Field(True, description="While the target is lost, maximise the "
                             "expected visibility over the sigma points of the predicted "
                             "target distribution (paper §VI) instead of the mean's.")
+    jit: bool = Field(True, description="Compile the solver's functions with the C compiler "
+                      "(once per machine, cached; several times faster solves).")
 
 
 class PlannerSpec(_Model):
