@@ -108,9 +108,11 @@ def test_help_is_quick_and_lists_commands():
 
 
 def test_default_run_without_argument(tmp_path):
-    r = cli("run", "--no-figures", "--set", "duration_s=3", cwd=tmp_path)
+    r = cli("run", "--no-figures", "--set", "duration_s=3", "--set", "planner.mpc.jit=false",
+            cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert (Path(tmp_path) / "runs" / "straight" / "metrics.json").exists()
+    m = json.loads((Path(tmp_path) / "runs" / "paper-sine" / "metrics.json").read_text())
+    assert m["planner"] == "mpc" and m["estimation"]["kind"] == "ukf"
 
 
 def test_estimators_command_writes_table(tmp_path):

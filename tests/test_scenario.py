@@ -28,7 +28,7 @@ def test_every_builtin_validates_and_round_trips(tmp_path):
 
 
 def test_default_scenario_is_loaded_without_argument():
-    assert load_scenario(None).name == "straight"
+    assert load_scenario(None).name == "paper-sine"
 
 
 def test_overrides_apply_and_parse_yaml_values():

@@ -57,7 +57,7 @@ def run(
     err = Console(stderr=True)
     out_dir = out or Path("runs") / sc.name
     try:
-        setup = build_setup(sc)
+        setup = build_setup(sc, on_build=lambda msg: err.print(f"[dim]{msg}[/]"))
         with Progress(TextColumn(f"[bold]{sc.name}[/]"), BarColumn(),
                       TextColumn("{task.completed:.0f}/{task.total:.0f} s"), TimeElapsedColumn(),
                       console=err, transient=as_json, disable=as_json) as prog:

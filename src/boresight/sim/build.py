@@ -126,7 +126,8 @@ def build_sensing(sc: Scenario, camera: Camera, target: TargetMotion,
     return Sensing(detection, est, period, occl, rng)
 
 
-def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Camera):
+def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Camera,
+                  on_build=None):
     """The scenario's planner; the MPC falls back on the baseline guidance."""
     b = sc.planner.baseline
     baseline = BaselinePlanner(params, env, cam, BaselineSettings(
@@ -149,11 +150,14 @@ def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Came
                   d0=o.d0_m, weights=ObjectiveWeights(**o.weights.model_dump()))
     known = {f.name for f in dataclasses.fields(MPCSettings)}
     settings = MPCSettings(**{k: v for k, v in wanted.items() if k in known})
-    return MPCPlanner(params, env, cam, settings, horizon_policy=policy, fallback=baseline)
+    return MPCPlanner(params, env, cam, settings, horizon_policy=policy, fallback=baseline,
+                      on_build=on_build)
 
 
-def build_setup(sc: Scenario) -> Setup:
-    """All run objects for ``sc``; randomness flows from one generator seeded by the scenario."""
+def build_setup(sc: Scenario, on_build=None) -> Setup:
+    """All run objects for ``sc``; randomness flows from one generator seeded by the scenario.
+
+    ``on_build(message)`` is told when the MPC's solver is compiled (once per machine)."""
     rng = np.random.default_rng(sc.seed)
     params, env, cam = build_params(sc), build_envelope(sc), build_camera(sc)
     target = build_target(sc, rng)
@@ -161,7 +165,7 @@ def build_setup(sc: Scenario) -> Setup:
     ini = sc.initial
     x0 = initial_state(ini.north_m, ini.east_m, ini.altitude_m, ini.airspeed_mps,
                        rad(ini.heading_deg), rad(ini.roll_deg), rad(ini.pitch_deg))
-    planner = build_planner(sc, params, env, cam)
+    planner = build_planner(sc, params, env, cam, on_build)
     return Setup(name=sc.name, params=params, envelope=env, camera=cam, target=target,
                  planner=planner, x0=x0, duration=sc.duration_s, dt=sc.sim.dt_s,
                  replan_period=sc.planner.replan_period_s, objective_method=sc.objective.method,

@@ -22,7 +22,7 @@ __all__ = [
     "parse_override",
 ]
 
-DEFAULT_SCENARIO = "straight"
+DEFAULT_SCENARIO = "paper-sine"
 
 
 class ScenarioError(ValueError):
