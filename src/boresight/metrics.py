@@ -26,10 +26,14 @@ def compute_metrics(run: Run) -> dict[str, Any]:
 
     ``fraction_in_view`` is the share of plant steps with s = 1 (cone and range);
     ``envelope_violations`` the largest excess over each limit on the plant grid (0 = none).
+    ``replan.failures`` counts replans whose solution was not flown (a candidate start, the
+    shifted previous plan or the fallback guidance flew instead); ``replan.unconverged`` those
+    that flew a solver iterate stopped by its cap before convergence.
     """
     s = run.setup
     times = np.array([r["time_ms"] for r in run.replans], dtype=float)
-    failures = sum(1 for r in run.replans if not r["success"] or r["fallback"])
+    failures = sum(1 for r in run.replans if r["fallback"])
+    unconverged = sum(1 for r in run.replans if not r["success"] and not r["fallback"])
     gd = run.ground_distance
     cam = s.camera
     excess = s.envelope.excess(run.x.T, run.u[:, :3].T, run.u[:, 3:].T)
@@ -51,6 +55,7 @@ def compute_metrics(run: Run) -> dict[str, Any]:
             "p95_ms": float(np.percentile(times, 95)) if times.size else 0.0,
             "max_ms": float(np.max(times)) if times.size else 0.0,
             "failures": int(failures),
+            "unconverged": int(unconverged),
         },
         "ground_distance_m": {
             "mean": _finite_stat(gd, np.mean),

@@ -725,7 +725,8 @@ class MPCPlanner:
         plan = Plan(t0=t, horizon_s=T, node_dt=dt, controls=U, feedback=feedback,
                     predicted_states=np.vstack([x0, X]),
                     stats=SolverStats(time_s=time.perf_counter() - t_start, iterations=iters,
-                                      status=st, success=converged),
+                                      status=st, success=converged,
+                                      fallback=flown.name != "solve"),
                     info=info)
         if s.node_growth != 1.0:   # Plan takes a uniform control grid
             lens = self._node_times()[1]

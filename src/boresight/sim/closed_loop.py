@@ -129,8 +129,11 @@ def simulate(setup: Setup, progress: Callable[[float], None] | None = None) -> R
                 belief = _extrapolate(estimate.to_target_state(down=float(tracks.down[k])), tk)
             else:
                 belief = tracks[k]
-            extra = {"estimate": estimate} if estimate is not None else {}
-            plan = setup.planner.plan(tk, x[k].copy(), belief, **extra)
+            # the truth has no uncertainty to plan over: planners get an estimate only from a
+            # real filter
+            real = estimate is not None and not sensing.is_truth
+            plan = setup.planner.plan(tk, x[k].copy(), belief,
+                                      estimate=estimate if real else None)
             replans.append(_record_plan(plan, tk))
             if progress is not None:
                 progress(tk)
