@@ -755,6 +755,23 @@ class MPCPlanner:
                                        xsub=xsub, bank=bank, va=va))
         return out
 
+    def _safe_open_loop(self, x0: np.ndarray, t: float, t0: float, node_dt: float,
+                        controls: np.ndarray, dt: float = 0.02) -> bool:
+        """Whether replaying ``controls`` from ``x0`` keeps the envelope (within the accept
+        tolerances) on the plant's own grid for ``max_open_loop_s``: an old plan is flown only
+        if it is still safe from where the aircraft really is."""
+        x = np.array(x0, dtype=float)
+        xs = [x]
+        for k in range(int(round(self.s.max_open_loop_s / dt))):
+            tk = t + k * dt
+            j = int(np.clip((tk - t0) // node_dt, 0, len(controls) - 1))
+            x = rk4_step(x, controls[j], self.params, dt)
+            xs.append(x)
+        ex = self.env.excess(np.array(xs).T)
+        s = self.s
+        lim = {"airspeed_mps": s.accept_excess_mps, "altitude_m": s.accept_excess_m}
+        return all(v <= lim.get(k, s.accept_excess_deg) for k, v in ex.items())
+
     def _fallback_plan(self, t: float, x0: np.ndarray, target: TargetState, t_start: float,
                        iters: int, status: str) -> Plan:
         pp = self._prev_plan
@@ -762,10 +779,12 @@ class MPCPlanner:
             k0 = int(round((t - pp.t0) / pp.node_dt))
             rest = pp.controls[k0:]
             if (len(rest) * pp.node_dt >= self.s.min_shift_horizon_s
-                    and t - self._t_solved <= self.s.max_open_loop_s):
+                    and t - self._t_solved <= self.s.max_open_loop_s
+                    and (pp.feedback is not None or self._safe_open_loop(
+                        x0, t, pp.t0 + k0 * pp.node_dt, pp.node_dt, rest))):
                 t0 = pp.t0 + k0 * pp.node_dt
                 self._prev_plan = Plan(t0=t0, horizon_s=len(rest) * pp.node_dt, node_dt=pp.node_dt,
-                            controls=rest.copy(),
+                            controls=rest.copy(), feedback=pp.feedback,
                             predicted_states=(pp.predicted_states[k0:]
                                               if pp.predicted_states is not None else None),
                             stats=SolverStats(time_s=time.perf_counter() - t_start,
