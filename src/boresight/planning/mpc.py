@@ -428,7 +428,8 @@ class MPCPlanner:
                              ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         fg = ca.Function("nlp_fg", [W, Pm], [f_expr, g_expr])
         opts: dict[str, Any] = {
-            "print_time": False, "grad_f": grad_f, "jac_g": jac_g, "calc_lam_p": False,
+            "print_time": False, "record_time": True, "grad_f": grad_f, "jac_g": jac_g,
+            "calc_lam_p": False,
             "no_nlp_grad": True,
             "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_cold_iter, "ipopt.tol": s.tol,
@@ -709,7 +710,8 @@ class MPCPlanner:
             self._rejected = flown.name != "solve"
             converged = flown.name == "solve" and r["ok"]
             info = {"objective": flown.score, "start": start.name, "flown": flown.name,
-                    "seen": float(seen), "recapture": float(recap), "candidates": len(cands)}
+                    "seen": float(seen), "recapture": float(recap), "candidates": len(cands),
+                    **_ipopt_split_ms(r.get("stats", {}))}
         except Exception as exc:  # noqa: BLE001 - a planner must never raise
             self._rejected = True
             return self._fallback_plan(t, x0, target, t_start, iters, f"exception: {exc}")
@@ -800,6 +802,19 @@ class MPCPlanner:
                                       status=f"fallback {self.fallback.name} ({status})",
                                       success=False, fallback=True),
                     info={"fallback": 2.0})
+
+
+def _ipopt_split_ms(st: dict[str, Any]) -> dict[str, float]:
+    """Where one IPOPT solve spent its wall time [ms]: function evaluations (objective,
+    constraints, their derivatives, Hessian), the rest (linear algebra and IPOPT itself), and
+    the total."""
+    if "t_wall_total" not in st:
+        return {}
+    evals = sum(float(v) for k, v in st.items() if k.startswith("t_wall_nlp_"))
+    total = float(st["t_wall_total"])
+    return {"ipopt_total_ms": 1e3 * total, "ipopt_eval_ms": 1e3 * evals,
+            "ipopt_linalg_other_ms": 1e3 * max(total - evals, 0.0),
+            "ipopt_iterations": float(st.get("iter_count", 0))}
 
 
 def _resample_uniform(U: np.ndarray, dt: float, lens: np.ndarray) -> np.ndarray:
