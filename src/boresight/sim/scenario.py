@@ -8,7 +8,6 @@ A YAML file, a built-in name and ``--set key.path=value`` overrides all end as o
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
@@ -510,7 +509,3 @@ def _resolve_track(sc: Scenario, base: Path | None, label: str) -> Scenario:
         raise ScenarioError(f"scenario {label!r}: target.path: the track lasts "
                             f"{track.duration:.1f} s, shorter than duration_s = {sc.duration_s}")
     return sc.model_copy(update={"target": spec})
-
-
-def deg(x: float) -> float:
-    return math.radians(x)
