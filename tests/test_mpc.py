@@ -86,7 +86,8 @@ def test_failed_solve_flies_best_candidate(parts):
     # zero iterations: the solve never converges; the unconverged iterate (here the best
     # scored rollout itself) or the best candidate is flown, within the envelope, and the plan
     # says so (not a success, not a fallback)
-    bad = MPCSettings(nodes=10, substeps=2, jit=False, max_iter=0, max_cold_iter=0)
+    bad = MPCSettings(nodes=10, substeps=2, jit=False, max_iter=0, max_cold_iter=0,
+                      max_first_iter=0)
     planner = _planner(parts, bad)
     x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
     tgt = Straight(0.0, 0.0, 4.0, 0.0).state(0.0)

@@ -12,6 +12,7 @@ from boresight.camera import Camera, ground_point
 from boresight.objectives import (
     ObjectiveWeights,
     cos_xi_state,
+    footprint_offset_sq,
     ground_distance_sq,
     ground_point_sym,
     method1_exact,
@@ -116,7 +117,7 @@ def test_stage_reward_shaping_gives_gradient_out_of_view():
     far = [400.0, 0.0, 0.0]
     x_a, x_b = _state(n=0.0), _state(n=50.0)   # both far out of view, b closer
     shaped = ObjectiveWeights()
-    flat = ObjectiveWeights(cos_xi=0.0, range=0.0, centring=0.0)
+    flat = ObjectiveWeights(cos_xi=0.0, range=0.0, centring=0.0, offset=0.0)
     gain_shaped = (stage_reward(x_b, far, weights=shaped, **kw)
                    - stage_reward(x_a, far, weights=shaped, **kw))
     gain_flat = (stage_reward(x_b, far, weights=flat, **kw)
@@ -140,3 +141,30 @@ def test_consistent_with_camera_in_view():
         p = np.array([rng.normal(0, 60), rng.normal(0, 60), 0.0])
         s = visibility_exact(cos_xi_state(x, p, cam.elevation), cam.fov)
         assert bool(s) == cam.sees(x[:3], x[6:9], p)
+
+
+def test_footprint_offset_hand_values():
+    """footprint_offset_sq: squared distance target - level aim point in footprint radii."""
+    x = _state(alt=100.0, psi=math.radians(30.0))
+    rad = 100.0 * math.tan(FOV / 2)               # down camera: footprint radius h tan(mu/2)
+    # down-looking: the aim point is under the aircraft, whatever the heading
+    assert footprint_offset_sq(x, [0.0, 0.0, 0.0], DOWN, 0.0, FOV) == pytest.approx(0.0, abs=1e-12)
+    assert footprint_offset_sq(x, [30.0, 40.0, 0.0], DOWN, 0.0, FOV) == \
+        pytest.approx(50.0**2 / rad**2, rel=1e-4)           # the height guard: h + 0.0025 m
+    # side mount (az 90, el 30) at heading 0: aim point h cot(30) = 173.2 m east (right)
+    el, az = math.radians(30.0), math.radians(90.0)
+    xs = _state(alt=100.0)
+    reach = 100.0 / math.tan(el)
+    assert footprint_offset_sq(xs, [0.0, reach, 0.0], el, az, FOV) == pytest.approx(0.0, abs=1e-8)
+    rad_s = (100.0 / math.sin(el)) * math.tan(FOV / 2)
+    assert footprint_offset_sq(xs, [rad_s, reach, 0.0], el, az, FOV) == pytest.approx(1.0, rel=1e-4)
+    # backward-down mount (el 150): aim point behind the aircraft
+    el_b = math.radians(150.0)
+    assert footprint_offset_sq(xs, [-reach, 0.0, 0.0], el_b, 0.0, FOV) == \
+        pytest.approx(0.0, abs=1e-8)
+    # symbolic and numeric forms agree (one definition for solver and scoring)
+    sx = ca.SX.sym("x", 12)
+    f = ca.Function("f", [sx], [footprint_offset_sq(sx, [35.0, -20.0, 0.0], el, az, FOV)])
+    xr = _state(n=3.0, e=-7.0, alt=87.0, phi=0.2, theta=0.1, psi=1.1)
+    assert float(f(xr)) == pytest.approx(footprint_offset_sq(xr, [35.0, -20.0, 0.0], el, az, FOV),
+                                         rel=1e-12)

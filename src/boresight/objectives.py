@@ -29,14 +29,14 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from boresight._backend import cos, fabs, is_symbolic, sqrt, tanh
+from boresight._backend import cos, fabs, is_symbolic, sin, sqrt, tanh
 from boresight.camera import optical_axis_ned
 
 __all__ = [
     "ObjectiveWeights", "cos_xi_state", "slant_range", "visibility_exact", "visibility_smooth",
     "range_gate_smooth", "method1_exact", "method1_smooth", "ground_point_sym",
     "ground_distance_sq", "method2_exact", "method2_smooth", "stage_reward", "stage_terms",
-    "range_penalty", "soft_range",
+    "range_penalty", "soft_range", "footprint_offset_sq",
 ]
 
 
@@ -147,6 +147,10 @@ class ObjectiveWeights:
     range : weight of the range penalty ``softplus((range - range_soft) / range_soft)``.
     terminal_cos_xi : weight on ``cos xi`` at the horizon end (terminal, not per second).
     terminal_range : weight of the range penalty at the horizon end (terminal).
+    offset : weight of :func:`footprint_offset_sq` per second (keeps the aircraft where it can
+        keep looking, not hugging the edge of the view while flying away from the target).
+    terminal_offset : weight of :func:`footprint_offset_sq` at the horizon end (terminal): the
+        horizon's end state should be one from which the target can stay in view.
     """
 
     visibility: float = 1.0
@@ -155,6 +159,26 @@ class ObjectiveWeights:
     range: float = 1.0
     terminal_cos_xi: float = 0.5
     terminal_range: float = 1.0
+    offset: float = 0.1
+    terminal_offset: float = 1.0
+
+
+def footprint_offset_sq(x: Any, p_t: Any, elevation: Any, azimuth: Any, fov: Any) -> Any:
+    """Squared horizontal distance from the target to the *level aim point* (where the optical
+    axis meets the ground when the aircraft flies wings level at its heading), in units of the
+    footprint radius ``L tan(mu/2)`` (``L = h / sin(el)`` the slant distance to that point).
+
+    For a down-looking camera the aim point is the point under the aircraft; for a side or
+    oblique mount it lies ``h cot(el)`` ahead/abeam. 1 means "at the edge of the footprint".
+    The height is smoothly guarded at about 1 m. Elevation in (0, pi).
+    """
+    h = 0.5 * (-x[2] + sqrt(x[2] ** 2 + 1.0))
+    se, ce = sin(elevation), cos(elevation)
+    reach = h * ce / se
+    an = x[0] + reach * cos(x[8] + azimuth)
+    ae = x[1] + reach * sin(x[8] + azimuth)
+    rad = (h / se) * sin(fov / 2.0) / cos(fov / 2.0)
+    return ((p_t[0] - an) ** 2 + (p_t[1] - ae) ** 2) / rad**2
 
 
 def range_penalty(rng: Any, range_soft: float) -> Any:
@@ -177,7 +201,8 @@ def stage_terms(x: Any, p_t: Any, *, elevation: Any, azimuth: Any, fov: Any, max
     """The two parts of :func:`stage_reward`: ``(tracking, shaping)``.
 
     ``tracking = w_vis sigma g + w_c C g`` (the in-view reward, ``g`` the smooth range gate,
-    ``C`` the method's centring term) and ``shaping = w_cos cos xi - w_range range_penalty``.
+    ``C`` the method's centring term) and
+    ``shaping = w_cos cos xi - w_range range_penalty - w_offset footprint_offset_sq``.
     Every camera argument, ``tau``, ``d0`` and ``method`` may be CasADi symbols (NLP
     parameters): a non-integer/symbolic ``method`` blends the two centring terms,
     ``C = (2 - method) C1 + (method - 1) C2`` (1 gives Method 1, 2 gives Method 2).
@@ -203,7 +228,8 @@ def stage_terms(x: Any, p_t: Any, *, elevation: Any, azimuth: Any, fov: Any, max
     else:
         raise ValueError(f"objective method must be 1 or 2, got {method!r}")
     tracking = weights.visibility * sig * gate + weights.centring * centre * gate
-    shaping = weights.cos_xi * c - weights.range * range_penalty(rng, soft_range(max_range))
+    shaping = (weights.cos_xi * c - weights.range * range_penalty(rng, soft_range(max_range))
+               - weights.offset * footprint_offset_sq(x, p_t, elevation, azimuth, fov))
     return tracking, shaping
 
 

@@ -25,7 +25,9 @@ rolls out constant-bank autopilot guesses (straight, left, right); (ii) scores e
 with the smooth objective evaluated numerically (plus a large penalty on any envelope excess on
 the sub-step grid) and picks the best -- the shifted plan unless a guess beats it by
 ``switch_margin``; (iii) runs ONE IPOPT solve from it (primal + dual warm start for the shifted
-plan) capped at ``max_solve_time_s``; (iv) if that solve did not converge, its controls are
+plan) capped at ``max_iter`` iterations (``max_cold_iter`` from a guess) -- an iteration cap,
+so a run is repeatable and does not depend on the machine's load; ``max_solve_time_s`` is only
+a safety net against a pathological solve; (iv) if that solve did not converge, its controls are
 re-simulated, the envelope is checked on the sub-steps, and the iterate is flown if it scores
 better than the candidate it started from; otherwise the best candidate is flown. The
 unconverged iterate (with its multipliers) is still the next warm start, so cold work is spread
@@ -65,6 +67,7 @@ from boresight.estimation.models import ProcessModel
 from boresight.objectives import (
     ObjectiveWeights,
     cos_xi_state,
+    footprint_offset_sq,
     range_gate_smooth,
     range_penalty,
     slant_range,
@@ -90,6 +93,7 @@ _RANGE_INF = 1e4  # max_range used for a camera without a range limit
 _PG = ["x0"] * 12 + ["u_prev"] * 6 + [
     "dt", "tau", "elevation", "azimuth", "fov", "max_range", "method", "d0",
     "w_vis", "w_centring", "w_cos", "w_range", "w_term_cos", "w_term_range",
+    "w_offset", "w_term_offset",
     "w_rates", "w_du", "w_vw", "tan_alpha_max", "tan_alpha_min", "sin2_beta",
     "tg_n", "tg_e", "tg_d", "tg_vn", "tg_ve", "rho", "w_recapture", "tau_recapture",
 ] + ["w_sigma"] * _NSIG
@@ -115,10 +119,12 @@ class MPCSettings:
     bank_guesses : constant-bank autopilot rollouts scored as candidates [rad].
     switch_margin : a guess replaces the shifted plan only if it scores better by this much.
     rollout_update : the rollouts update the autopilot control every this many sub-steps.
-    max_iter, max_cold_iter, tol, acceptable_tol, acceptable_iter, hessian, mu_strategy :
-        IPOPT options (``max_iter`` for warm-started, ``max_cold_iter`` for cold solves).
-    max_solve_time_s, max_cold_solve_time_s : IPOPT wall-time caps of warm / cold solves (one
-        solve per replan).
+    max_iter, max_cold_iter, max_first_iter, tol, acceptable_tol, acceptable_iter, hessian,
+        mu_strategy : IPOPT options (``max_iter`` caps warm-started solves, ``max_cold_iter``
+        solves from a guess, ``max_first_iter`` each solve of the first-call multistart). The
+        iteration caps bound a replan's work; they, not wall time, decide what is flown.
+    max_solve_time_s, max_cold_solve_time_s : IPOPT wall-time safety caps of warm / cold
+        solves; far above what the iteration caps take on an idle machine.
     mu_init_warm : IPOPT's initial barrier parameter for warm-started solves.
     first_multistart, max_first_solve_time_s : at the first call (and after the fallback
         planner flew) solve from every guess, each capped at this time, and keep the best (the
@@ -155,14 +161,15 @@ class MPCSettings:
     switch_margin: float = 0.5
     rollout_update: int = 1
     max_iter: int = 60
-    max_cold_iter: int = 300
+    max_cold_iter: int = 60
+    max_first_iter: int = 300
     tol: float = 1e-4
     acceptable_tol: float = 5e-2
     acceptable_iter: int = 1
     hessian: str = "exact"
     mu_strategy: str = "monotone"
-    max_solve_time_s: float = 0.06
-    max_cold_solve_time_s: float = 0.045
+    max_solve_time_s: float = 0.5
+    max_cold_solve_time_s: float = 0.5
     mu_init_warm: float = 1e-3
     first_multistart: bool = True
     max_first_solve_time_s: float = 1.0
@@ -298,7 +305,8 @@ class MPCPlanner:
         el, az, fov, rmax = g("elevation"), g("azimuth"), g("fov"), g("max_range")
         wt = ObjectiveWeights(visibility=g("w_vis"), centring=g("w_centring"), cos_xi=g("w_cos"),
                               range=g("w_range"), terminal_cos_xi=g("w_term_cos"),
-                              terminal_range=g("w_term_range"))
+                              terminal_range=g("w_term_range"), offset=g("w_offset"),
+                              terminal_offset=g("w_term_offset"))
         rho = g("rho") if recap else 0.0
         h = dt * t_len / M
         uk = v * us
@@ -332,7 +340,8 @@ class MPCPlanner:
         p_tN = target_at(dt * (t_start + t_len))
         cost = cost + last * (
             -wt.terminal_cos_xi * cos_xi_state(xN, p_tN, el, az)
-            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), soft_range(rmax)))
+            + wt.terminal_range * range_penalty(slant_range(xN, p_tN), soft_range(rmax))
+            + wt.terminal_offset * footprint_offset_sq(xN, p_tN, el, az, fov))
         gv = ca.vertcat(z - xk / xs, *rows)   # shooting defect (scaled), then envelope rows
         return ca.Function("mpc_rnode" if recap else "mpc_node", [y, P, Pk, t_start, t_len, last],
                            [gv, cost])
@@ -453,6 +462,7 @@ class MPCPlanner:
                      "ipopt.max_iter": s.max_iter})
         first = dict(opts)
         first["ipopt.max_wall_time"] = s.max_first_solve_time_s
+        first["ipopt.max_iter"] = s.max_first_iter
         return {"cold": ca.nlpsol("mpc_cold", "ipopt", nlp, opts),
                 "first": ca.nlpsol("mpc_first", "ipopt", nlp, first),
                 "warm": ca.nlpsol("mpc_warm", "ipopt", nlp, warm), "fg": fg}
@@ -600,6 +610,7 @@ class MPCPlanner:
                     max_range=rmax, method=float(s.method), d0=s.d0, w_vis=w.visibility,
                     w_centring=w.centring, w_cos=w.cos_xi, w_range=w.range,
                     w_term_cos=w.terminal_cos_xi, w_term_range=w.terminal_range,
+                    w_offset=w.offset, w_term_offset=w.terminal_offset,
                     w_rates=s.w_rates, w_du=s.w_du, w_vw=s.w_vw,
                     tan_alpha_max=math.tan(e.alpha_max - ma),
                     tan_alpha_min=math.tan(e.alpha_min + ma),

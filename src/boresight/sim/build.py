@@ -145,7 +145,9 @@ def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Came
                              period=sc.planner.replan_period_s))
     m, o = sc.planner.mpc, sc.objective
     wanted = dict(nodes=m.nodes, substeps=m.substeps, tau=m.tau,
-                  max_solve_time_s=m.max_solve_time_s, recapture=m.recapture, jit=m.jit,
+                  max_solve_time_s=m.max_solve_time_s,
+                  max_cold_solve_time_s=m.max_solve_time_s, max_iter=m.max_iter,
+                  max_cold_iter=m.max_iter, recapture=m.recapture, jit=m.jit,
                   method=o.method,
                   d0=o.d0_m, weights=ObjectiveWeights(**o.weights.model_dump()))
     known = {f.name for f in dataclasses.fields(MPCSettings)}

@@ -266,8 +266,11 @@ class MPCSpec(_Model):
                           "is constrained at each.")
     tau: float = Field(0.05, gt=0, le=1, description="Sharpness of the smooth visibility "
                        "0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)).")
-    max_solve_time_s: float = Field(0.06, gt=0, le=10, description="Wall-time cap of one "
-                                    "warm-started solve.")
+    max_iter: int = Field(60, ge=1, le=3000, description="IPOPT iteration cap of one solve "
+                          "per replan (repeatable, unlike a wall-time cap).")
+    max_solve_time_s: float = Field(0.5, gt=0, le=10, description="Wall-time safety cap of "
+                                    "one solve (the iteration cap binds first on an idle "
+                                    "machine).")
     recapture: bool = Field(True, description="While the target is lost, maximise the "
                             "expected visibility over the sigma points of the predicted "
                             "target distribution (paper §VI) instead of the mean's.")
@@ -298,6 +301,11 @@ class WeightsSpec(_Model):
                          "of the detection range.")
     terminal_cos_xi: float = Field(0.5, ge=0, le=1000, description="cos xi at the horizon "
                                    "end (terminal).")
+    offset: float = Field(0.1, ge=0, le=1000, description="Penalty on the squared "
+                          "horizontal distance from the target to the level aim point of the "
+                          "camera, in footprint radii, per second.")
+    terminal_offset: float = Field(1.0, ge=0, le=1000, description="The same at the horizon "
+                                   "end (terminal): end where the target can stay in view.")
     terminal_range: float = Field(1.0, ge=0, le=1000, description="Range penalty at the "
                                   "horizon end (terminal).")
 
