@@ -16,7 +16,7 @@ from boresight.sim.closed_loop import Setup, initial_state, simulate
 from boresight.target import Straight
 
 # small, uncompiled problem so the test builds in about a second
-FAST = MPCSettings(nodes=10, substeps=2, jit=False, max_solve_time_s=1.0,
+FAST = MPCSettings(nodes=10, substeps=3, jit=False, max_solve_time_s=1.0,
                    max_cold_solve_time_s=2.0)
 
 
@@ -44,7 +44,7 @@ def closed_loop_run(parts):
 
 def test_closed_loop_keeps_slow_target_in_view(closed_loop_run):
     run = closed_loop_run
-    # measured 0.83-0.84 for this setup (the baseline pursuit planner gets 0.187)
+    # measured 0.86 for this setup (the baseline pursuit planner gets 0.187)
     assert np.mean(run.visible) > 0.7
     stats = run.replans
     assert len(stats) == 25

@@ -91,7 +91,7 @@ _NSIG = 9  # sigma points of the 4-state target (2 n + 1)
 _RANGE_INF = 1e4  # max_range used for a camera without a range limit
 # global parameter layout (per-node sigma-point positions follow, 2 * _NSIG per node)
 _PG = ["x0"] * 12 + ["u_prev"] * 6 + [
-    "dt", "tau", "elevation", "azimuth", "fov", "max_range", "method", "d0",
+    "dt", "tau", "tau_rate", "elevation", "azimuth", "fov", "max_range", "method", "d0",
     "w_vis", "w_centring", "w_cos", "w_range", "w_term_cos", "w_term_range",
     "w_offset", "w_term_offset",
     "w_rates", "w_du", "w_vw", "tan_alpha_max", "tan_alpha_min", "sin2_beta",
@@ -109,7 +109,11 @@ class MPCSettings:
         checked at each) and ratio of successive node lengths (1: uniform) -- compiled in.
     method : objective method (1: eq. 20 centring, 2: ground-point distance, eq. 26).
     weights : reward weights and shaping terms (:class:`~boresight.objectives.ObjectiveWeights`).
-    tau, tau_cold : tanh sharpness of the visibility for warm-started / cold solves.
+    tau, tau_cold : tanh sharpness of the visibility for warm-started / cold solves, at the
+        start of the horizon.
+    tau_rate : growth of tau along the horizon [1/s]: ``tau(t) = tau + tau_rate t``. Sharp near
+        (what is flown), smoother far ahead, where the constant-velocity prediction is least
+        sure and long nodes make a sharp reward hard to optimise.
     d0 : Method-2 distance scale [m].
     w_rates, w_du, w_vw : penalties on body rates, on input changes (scaled) and on v, w.
     margin_angle, margin_airspeed, margin_altitude : tightening of the envelope limits.
@@ -146,9 +150,10 @@ class MPCSettings:
     node_growth: float = 1.0
     method: int = 1
     weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
-    tau: float = 0.05
+    tau: float = 0.02
     tau_cold: float = 0.05
-    d0: float = 30.0
+    tau_rate: float = 0.001
+    d0: float = 100.0
     w_rates: float = 0.05
     w_du: float = 0.02
     w_vw: float = 0.01
@@ -320,9 +325,10 @@ class MPCPlanner:
         for j in range(M):
             xk = rk4_step(xk, uk, self.params, h)
             xe = z * xs if j == M - 1 else xk
-            tr, sh = stage_terms(xe, target_at(dt * t_start + (j + 1) * h), elevation=el,
+            tj = dt * t_start + (j + 1) * h
+            tr, sh = stage_terms(xe, target_at(tj), elevation=el,
                                  azimuth=az, fov=fov, max_range=rmax, method=g("method"),
-                                 tau=tau, weights=wt, d0=g("d0"))
+                                 tau=tau + g("tau_rate") * tj, weights=wt, d0=g("d0"))
             cost = cost - h * ((1.0 - rho) * tr + sh) + h * g("w_rates") * ca.sumsqr(xe[9:12]) \
                 + h * g("w_vw") * (xe[4] ** 2 + xe[5] ** 2)
             rows.append(self._path(xe, P, interior=j < M - 1))
@@ -606,8 +612,9 @@ class MPCPlanner:
         ma = s.margin_angle
         pg = np.zeros(_NG)
         pg[0:12], pg[12:18] = x0, self._u_last
-        vals = dict(dt=dt, tau=tau, elevation=cam.elevation, azimuth=cam.azimuth, fov=cam.fov,
-                    max_range=rmax, method=float(s.method), d0=s.d0, w_vis=w.visibility,
+        vals = dict(dt=dt, tau=tau, tau_rate=s.tau_rate, elevation=cam.elevation,
+                    azimuth=cam.azimuth, fov=cam.fov, max_range=rmax, method=float(s.method),
+                    d0=s.d0, w_vis=w.visibility,
                     w_centring=w.centring, w_cos=w.cos_xi, w_range=w.range,
                     w_term_cos=w.terminal_cos_xi, w_term_range=w.terminal_range,
                     w_offset=w.offset, w_term_offset=w.terminal_offset,

@@ -10,5 +10,6 @@ planner:
   kind: mpc
   replan_period_s: 1.0
   horizon: {kind: fixed, fixed_s: 30}
+  mpc: {nodes: 30}  # 1-s nodes, as at the default 20-s horizon
   baseline: {airspeed_mps: 16}
 objective: {method: 2}

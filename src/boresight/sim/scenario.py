@@ -264,8 +264,11 @@ class MPCSpec(_Model):
                        "T_hor / N).")
     substeps: int = Field(4, ge=1, le=20, description="RK4 sub-steps per node; the envelope "
                           "is constrained at each.")
-    tau: float = Field(0.05, gt=0, le=1, description="Sharpness of the smooth visibility "
-                       "0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)).")
+    tau: float = Field(0.02, gt=0, le=1, description="Sharpness of the smooth visibility "
+                       "0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)) at the start of the "
+                       "horizon.")
+    tau_rate_per_s: float = Field(0.001, ge=0, le=1, description="Growth of tau along the "
+                                  "horizon: tau(t) = tau + tau_rate_per_s * t.")
     max_iter: int = Field(60, ge=1, le=3000, description="IPOPT iteration cap of one solve "
                           "per replan (repeatable, unlike a wall-time cap).")
     max_solve_time_s: float = Field(0.5, gt=0, le=10, description="Wall-time safety cap of "
@@ -313,7 +316,7 @@ class WeightsSpec(_Model):
 class ObjectiveSpec(_Model):
     method: Literal[1, 2] = Field(2, description="1: angle off the optical axis (eq. 20); "
                                   "2: ground-point distance (eq. 26).")
-    d0_m: float = Field(30.0, gt=0, le=1000, description="Method-2 distance scale of the "
+    d0_m: float = Field(100.0, gt=0, le=1000, description="Method-2 distance scale of the "
                         "planner's reward.")
     weights: WeightsSpec = WeightsSpec()
 
