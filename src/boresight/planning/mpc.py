@@ -146,7 +146,7 @@ class MPCSettings:
     """
 
     nodes: int = 20
-    substeps: int = 4
+    substeps: int = 3
     node_growth: float = 1.0
     method: int = 1
     weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)

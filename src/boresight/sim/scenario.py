@@ -262,7 +262,7 @@ class MPCSpec(_Model):
 
     nodes: int = Field(20, ge=4, le=200, description="Shooting nodes N (node length = "
                        "T_hor / N).")
-    substeps: int = Field(4, ge=1, le=20, description="RK4 sub-steps per node; the envelope "
+    substeps: int = Field(3, ge=1, le=20, description="RK4 sub-steps per node; the envelope "
                           "is constrained at each.")
     tau: float = Field(0.02, gt=0, le=1, description="Sharpness of the smooth visibility "
                        "0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)) at the start of the "
