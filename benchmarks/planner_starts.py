@@ -1,0 +1,83 @@
+"""Planner robustness to the start state: closed-loop runs of scenarios from four start states
+(the scenario's own and three perturbations), with optional setting overrides. Writes one JSON
+(default benchmarks/results/planner_starts.json) and prints one line per scenario.
+
+    python benchmarks/planner_starts.py [--scenarios a,b] [--set key=value ...] [-j 2]
+        [--out FILE]
+
+Solves are capped by iterations, so the in-view figures do not depend on the machine's load
+and runs may go in parallel (``-j``); the replan times do depend on it -- take them from
+``benchmarks/planner.py`` on an idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from boresight import __version__  # noqa: E402
+from boresight.io import write_json_atomic  # noqa: E402
+
+#: the start perturbations: the scenario's own start, 30 m closer laterally, 50 m closer and
+#: 30 m further out, and a 30-degree heading error
+STARTS = {
+    "scenario": [],
+    "east-30": ["initial.east_m=-30"],
+    "north-100-east-90": ["initial.north_m=-100", "initial.east_m=-90"],
+    "heading-30": ["initial.heading_deg=30"],
+}
+DEFAULT = ["paper-straight", "paper-sine"]
+
+
+def one(args: tuple[str, str, list[str]]) -> dict:
+    from boresight.metrics import compute_metrics
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+    from boresight.sim.scenario import load_scenario
+
+    name, start, overrides = args
+    sc = load_scenario(name, ["estimator.kind=truth", *overrides, *STARTS[start]])
+    run = simulate(build_setup(sc))
+    m = compute_metrics(run)
+    return {"scenario": name, "start": start, "fraction_in_view": m["fraction_in_view"],
+            "failures": m["replan"]["failures"], "median_ms": m["replan"]["median_ms"],
+            "p95_ms": m["replan"]["p95_ms"],
+            "largest_excess": {k: v for k, v in m["envelope_violations"].items() if v > 0}}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenarios", default=",".join(DEFAULT))
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    help="scenario override key=value (repeatable)")
+    ap.add_argument("-j", "--workers", type=int, default=2)
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "planner_starts.json")
+    a = ap.parse_args(argv)
+    cases = [(s, st, a.overrides) for s in a.scenarios.split(",") for st in STARTS]
+    with ProcessPoolExecutor(max_workers=max(1, a.workers)) as pool:
+        results = list(pool.map(one, cases))
+    summary = {}
+    for s in a.scenarios.split(","):
+        rs = [r for r in results if r["scenario"] == s]
+        iv = [r["fraction_in_view"] for r in rs]
+        summary[s] = {"mean": statistics.mean(iv), "min": min(iv), "max": max(iv),
+                      "failures": sum(r["failures"] for r in rs)}
+        print(f"{s:22s} {' '.join(a.overrides) or '(defaults)'}: in view mean "
+              f"{summary[s]['mean']:.3f} [{', '.join(f'{v:.3f}' for v in iv)}] failures "
+              f"{summary[s]['failures']}")
+    write_json_atomic(a.out, {"benchmark": "planner_starts", "boresight_version": __version__,
+                              "overrides": a.overrides, "starts": STARTS, "summary": summary,
+                              "results": results})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
