@@ -1,10 +1,14 @@
 # A vehicle drives north at 6 m/s, passes under cover (a 40 m disc of trees around the
 # junction at 300 m north) and turns east while hidden: for about 13 s there are no detections
 # although the target may be geometrically in view. The filter (UKF) keeps predicting straight
-# on; the question is how fast the aircraft finds the target again.
+# on; the question is how fast the aircraft finds the target again. The aircraft stays below
+# 130 m (a low airspace ceiling): its footprint (~75 m radius) cannot cover every way the target
+# may have gone, so where it looks matters. (Allowed to climb to 300 m, the footprint covers the
+# junction and the aircraft sees the target the moment it leaves cover, recapture or not.)
 name: occlusion-turn
 description: "Target turns while under cover (13 s without detections); UKF, MPC with recapture"
 duration_s: 100
+aircraft: {envelope: {altitude_max_m: 130}}
 initial: {north_m: -150, east_m: -60, altitude_m: 120, airspeed_mps: 22, heading_deg: 0}
 camera: {elevation_deg: 90, fov_deg: 60, max_range_m: 600}
 target: {kind: waypoints, speed_mps: 6, points: [[0, 0], [300, 0], [300, 600]]}
