@@ -454,6 +454,9 @@ class MPCPlanner:
             "ipopt.mu_strategy": s.mu_strategy,
             "ipopt.max_wall_time": s.max_cold_solve_time_s,
             "ipopt.linear_solver": "mumps",
+            # measured (benchmarks/solver_replay.py): ~15 % less time per iteration without
+            # MUMPS's scaling, same iterations and solutions on these well-scaled variables
+            "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
         }
         if s.hessian == "exact":
             opts["hess_lag"] = hess_l

@@ -1,0 +1,105 @@
+"""Solver options on recorded NLPs: run a scenario once with the MPC, record every warm-started
+NLP it solved (start point, multipliers, parameters), then solve the same NLPs again with IPOPT
+option variants and compare time, iterations and objective. Single thread; writes one JSON
+(default benchmarks/results/solver_replay.json).
+
+    python benchmarks/solver_replay.py [--scenario paper-sine] [--out FILE]
+
+Variants: the planner's own options; IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of
+MUMPS; MUMPS orderings and scaling; the adaptive barrier update. Every variant solves the
+identical problems from the identical starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+
+import boresight.planning.mpc as mpc  # noqa: E402
+from boresight import __version__  # noqa: E402
+from boresight.io import write_json_atomic  # noqa: E402
+from boresight.sim.build import build_setup  # noqa: E402
+from boresight.sim.closed_loop import simulate  # noqa: E402
+from boresight.sim.scenario import load_scenario  # noqa: E402
+
+VARIANTS = {
+    "planner options (exact Hessian, MUMPS unscaled)": {},
+    "MUMPS with its default scaling": {"ipopt.mumps_permuting_scaling": 7,
+                                       "ipopt.mumps_scaling": 77},
+    "limited-memory Hessian": {"ipopt.hessian_approximation": "limited-memory"},
+    "SPRAL linear solver": {"ipopt.linear_solver": "spral"},
+    "MUMPS AMD ordering": {"ipopt.mumps_pivot_order": 0},
+    "MUMPS QAMD ordering": {"ipopt.mumps_pivot_order": 6},
+    "adaptive barrier update": {"ipopt.mu_strategy": "adaptive"},
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper-sine")
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "solver_replay.json")
+    a = ap.parse_args(argv)
+
+    built: dict[str, tuple] = {}
+    nlpsol = ca.nlpsol
+
+    def capture(name, plugin, nlp, opts):   # keep each solver's problem and options
+        built[name] = (nlp, dict(opts))
+        return nlpsol(name, plugin, nlp, opts)
+
+    records = []
+    solve = mpc.MPCPlanner._solve
+
+    def record(self, solver, w0, p, lam_x, lam_g):
+        if solver.name() == "mpc_warm":
+            records.append((w0.copy(), p.copy(), lam_x.copy(), lam_g.copy()))
+        return solve(self, solver, w0, p, lam_x, lam_g)
+
+    mpc.ca.nlpsol, mpc.MPCPlanner._solve = capture, record
+    try:
+        setup = build_setup(load_scenario(a.scenario, ["estimator.kind=truth"]))
+        simulate(setup)
+    finally:
+        mpc.ca.nlpsol, mpc.MPCPlanner._solve = nlpsol, solve
+    pl = setup.planner
+    nlp, opts = built["mpc_warm"]
+    results = {}
+    for label, extra in VARIANTS.items():
+        solver = nlpsol(f"replay{len(results)}", "ipopt", nlp, {**opts, **extra})
+        ms, its, fs, ok = [], [], [], 0
+        for w0, p, lx, lg in records:
+            t0 = time.perf_counter()
+            r = solver(x0=w0, p=p, lbx=pl._lbw, ubx=pl._ubw, lbg=pl._lbg, ubg=pl._ubg,
+                       lam_x0=lx, lam_g0=lg)
+            ms.append(1e3 * (time.perf_counter() - t0))
+            st = solver.stats()
+            its.append(st["iter_count"])
+            fs.append(float(r["f"]))
+            ok += st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        ms_a, its_a = np.array(ms), np.array(its)
+        results[label] = {"nlps": len(ms), "converged": ok, "median_ms": float(np.median(ms_a)),
+                          "p95_ms": float(np.percentile(ms_a, 95)),
+                          "iterations_mean": float(its_a.mean()),
+                          "ms_per_iteration": float(ms_a.sum() / max(its_a.sum(), 1)),
+                          "objective_mean": float(np.mean(fs))}
+        r = results[label]
+        print(f"{label:40s} {r['nlps']} NLPs, {r['converged']} converged: median "
+              f"{r['median_ms']:.1f} ms, p95 {r['p95_ms']:.1f} ms, {r['iterations_mean']:.1f} "
+              f"iterations x {r['ms_per_iteration']:.2f} ms, objective {r['objective_mean']:.3f}")
+    write_json_atomic(a.out, {"benchmark": "solver_replay", "boresight_version": __version__,
+                              "scenario": a.scenario, "variants": results})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
