@@ -1,0 +1,108 @@
+"""Sparse assembly and C code generation for :mod:`boresight.planning.mpc`.
+
+``scatter`` sums per-node derivative blocks (the output of a mapped node function) into one
+sparse NLP matrix; ``compile_functions`` turns CasADi functions into gcc-compiled shared
+libraries in a content-addressed, per-machine cache (``cache_dir``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["scatter", "cache_dir", "compile_functions"]
+
+
+def scatter(blocks: Any, gidx: np.ndarray, row_block: int | None, nrow: int, ncol: int,
+             sym: bool) -> Any:
+    """Sum per-node sparse blocks (a map output, horizontally stacked) into one sparse matrix.
+
+    ``gidx[k, i]`` is the global variable index of node ``k``'s local variable ``i`` (-1 drops
+    it). Blocks are node Jacobians (rows offset by ``k * row_block``), gradients (one column,
+    ``row_block=None``, ``ncol=1``) or lower-triangular Hessians (``sym=True``: stored upper).
+    """
+    N = gidx.shape[0]
+    sp = blocks.sparsity()
+    nb = sp.nnz() // N
+    r_all, c_all = np.array(sp.get_triplet())
+    r_loc, c_loc = r_all[:nb], c_all[:nb]
+    rows, cols, src = [], [], []
+    for k in range(N):
+        if sym:                         # Hessian: both local indices are variables
+            a, b = gidx[k, r_loc], gidx[k, c_loc]
+            keep = (a >= 0) & (b >= 0)
+            rr, cc = np.minimum(a, b)[keep], np.maximum(a, b)[keep]
+        elif ncol == 1:                 # gradient: rows are variables
+            a = gidx[k, r_loc]
+            keep = a >= 0
+            rr, cc = a[keep], np.zeros(int(keep.sum()), dtype=int)
+        else:                           # Jacobian: rows are constraints, columns variables
+            b = gidx[k, c_loc]
+            keep = b >= 0
+            rr, cc = (k * row_block + r_loc)[keep], b[keep]
+        rows.append(rr)
+        cols.append(cc)
+        src.append(k * nb + np.nonzero(keep)[0])
+    rows, cols, src = np.concatenate(rows), np.concatenate(cols), np.concatenate(src)
+    keys = cols.astype(np.int64) * nrow + rows
+    uniq, dest = np.unique(keys, return_inverse=True)
+    sp_out = ca.Sparsity.triplet(nrow, ncol, (uniq % nrow).tolist(), (uniq // nrow).tolist())
+    A = ca.DM(ca.Sparsity.triplet(len(uniq), sp.nnz(), dest.tolist(), src.tolist()), 1.0)
+    nz = ca.sparsity_cast(blocks, ca.Sparsity.dense(sp.nnz(), 1))
+    return ca.sparsity_cast(ca.mtimes(A, nz), sp_out)
+
+
+def cache_dir() -> Path:
+    d = Path(os.environ.get("BORESIGHT_CACHE_DIR",
+                            Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+                            / "boresight" / "casadi"))
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def compile_functions(funcs: list[ca.Function], flags: str,
+             on_build: Callable[[str], None] | None = None,
+             owner: Any = None) -> list[ca.Function]:
+    """C code of each function compiled with gcc (in parallel, silently) into a
+    content-addressed cache; ``on_build(message)`` is called before gcc starts and
+    ``owner.compiled_now`` set. The VM functions are returned unchanged if compilation fails."""
+    try:
+        jobs, out = [], []
+        for f in funcs:
+            cg = ca.CodeGenerator(f.name() + ".c", {"with_header": False})
+            cg.add(f)
+            code = cg.dump()
+            key = hashlib.sha1((code + flags + ca.__version__).encode()).hexdigest()[:16]
+            so = cache_dir() / f"{f.name()}_{key}.so"
+            if not so.exists():
+                if not jobs and on_build is not None:
+                    on_build("compiling the MPC solver once for this machine (~60 s; cached in "
+                             f"{cache_dir()})")
+                c_path = so.with_suffix(f".{os.getpid()}.c")
+                c_path.write_text(code)
+                tmp = so.with_suffix(f".{os.getpid()}.tmp")
+                jobs.append((subprocess.Popen(["gcc", *flags.split(), "-fPIC", "-shared",
+                                               str(c_path), "-o", str(tmp), "-lm"],
+                                              stdout=subprocess.DEVNULL,
+                                              stderr=subprocess.PIPE), tmp, so, c_path))
+            out.append((f.name(), so))
+        if jobs and owner is not None:
+            owner.compiled_now = True
+        for proc, tmp, so, c_path in jobs:
+            _, err = proc.communicate()
+            c_path.unlink(missing_ok=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"gcc failed: {err.decode(errors='replace')[-500:]}")
+            os.replace(tmp, so)
+        if jobs and on_build is not None:
+            on_build("MPC solver compiled")
+        return [ca.external(name, str(so)) for name, so in out]
+    except Exception:  # noqa: BLE001 - fall back to the CasADi virtual machine
+        return funcs
