@@ -71,11 +71,15 @@ def main(argv: list[str] | None = None) -> int:
         rs = [r for r in rows if r["variant"] == v]
         after = [r["after_cover_s"] for r in rs]
         out[v] = {"cases": len(rs), "after_cover_s_median": statistics.median(after),
+                  "after_cover_s_p75": float(np.percentile(after, 75)),
+                  "after_cover_s_max": max(after),
                   "after_cover_s_mean": statistics.mean(after),
                   "never": sum(r["never"] for r in rs),
                   "fraction_in_view_mean": statistics.mean(r["fraction_in_view"] for r in rs)}
         print(f"{v:16s} {len(rs)} cases: seen again after cover median "
-              f"{out[v]['after_cover_s_median']:.1f} s, mean {out[v]['after_cover_s_mean']:.1f} s"
+              f"{out[v]['after_cover_s_median']:.1f} s, 75th percentile "
+              f"{out[v]['after_cover_s_p75']:.1f} s, worst {out[v]['after_cover_s_max']:.1f} s, "
+              f"mean {out[v]['after_cover_s_mean']:.1f} s"
               f", never {out[v]['never']}; in view {out[v]['fraction_in_view_mean']:.3f}")
     write_json_atomic(a.out, {"benchmark": "recapture", "sweep": a.sweep.name,
                               "summary": out, "cases": rows})
