@@ -63,6 +63,24 @@ def test_closed_loop_respects_envelope(closed_loop_run):
         assert ex[k] < 1e-6
 
 
+def test_replans_repeat_exactly(parts):
+    """Solves are capped by iterations, not wall time: the same replans give the same plans."""
+    x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    tg = Straight(0.0, 0.0, 4.0, 0.0)
+    runs = []
+    for _ in range(2):
+        planner = _planner(parts)
+        x, plans = x0.copy(), []
+        for k in range(3):
+            plan = planner.plan(float(k), x, tg.state(float(k)))
+            plans.append((plan.stats.iterations, plan.controls.copy()))
+            x = plan.predicted_states[1].copy()   # move on along the plan
+        runs.append(plans)
+    for (it_a, u_a), (it_b, u_b) in zip(*runs, strict=True):
+        assert it_a == it_b
+        np.testing.assert_array_equal(u_a, u_b)
+
+
 def test_plan_matches_plant(parts):
     params, env, cam = parts
     planner = _planner(parts)
