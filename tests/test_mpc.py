@@ -208,3 +208,20 @@ def test_recapture_flies_toward_likely_target(parts):
     e_off = _expected_view(on, p_off, pos, w)
     # measured 0.79 (sigma points) vs 0.60 (mean only)
     assert e_on > e_off + 0.1
+
+
+def test_tau_grows_with_estimate_uncertainty(parts):
+    """tau_uncertainty: extra tau growth = k sin(mu/2) sqrt((v s_psi)^2 + s_v^2) / h."""
+    planner = _planner(parts, MPCSettings(nodes=10, substeps=3, jit=False, tau_uncertainty=1.5))
+    x0 = initial_state(north=0.0, east=0.0, altitude=200.0, airspeed=20.0, heading=0.0)
+    cov = np.diag([1.0, 1.0, 0.3**2, math.radians(6.0) ** 2])
+    est = Estimate(t=0.0, mean=np.array([0.0, 0.0, 5.0, 0.0]), cov=cov)
+    rate = math.hypot(5.0 * math.radians(6.0), 0.3)        # m/s of predicted spread
+    expected = 1.5 * math.sin(math.radians(30.0)) * rate / 200.0
+    assert planner._tau_from_uncertainty(x0, est) == pytest.approx(expected, rel=1e-12)
+    assert planner._tau_from_uncertainty(x0, None) == 0.0       # truth: the mean alone
+    off = _planner(parts, MPCSettings(nodes=10, substeps=3, jit=False, tau_uncertainty=0.0))
+    assert off._tau_from_uncertainty(x0, est) == 0.0
+    # a surer estimate widens the reward less
+    sure = Estimate(t=0.0, mean=est.mean, cov=cov / 4.0)
+    assert planner._tau_from_uncertainty(x0, sure) == pytest.approx(expected / 2.0, rel=1e-12)

@@ -111,6 +111,10 @@ class MPCSettings:
     tau_rate : growth of tau along the horizon [1/s]: ``tau(t) = tau + tau_rate t``. Sharp near
         (what is flown), smoother far ahead, where the constant-velocity prediction is least
         sure and long nodes make a sharp reward hard to optimise.
+    tau_uncertainty : with a filter's estimate, tau also grows with the predicted spread of the
+        target: ``tau_uncertainty * sin(mu/2) * sqrt((v s_psi)^2 + s_v^2) / h`` per second
+        (speed and heading standard deviations of the estimate, aircraft height ``h``), so the
+        plan does not ride the edge of the view where an estimation error loses the target.
     d0 : Method-2 distance scale [m].
     w_rates, w_du, w_vw : penalties on body rates, on input changes (scaled) and on v, w.
     margin_angle, margin_airspeed, margin_altitude : tightening of the envelope limits.
@@ -150,6 +154,7 @@ class MPCSettings:
     tau: float = 0.02
     tau_cold: float = 0.05
     tau_rate: float = 0.001
+    tau_uncertainty: float = 1.5
     d0: float = 100.0
     w_rates: float = 0.05
     w_du: float = 0.02
@@ -612,7 +617,8 @@ class MPCPlanner:
         ma = s.margin_angle
         pg = np.zeros(_NG)
         pg[0:12], pg[12:18] = x0, self._u_last
-        vals = dict(dt=dt, tau=tau, tau_rate=s.tau_rate, elevation=cam.elevation,
+        vals = dict(dt=dt, tau=tau, tau_rate=s.tau_rate + getattr(self, "_tau_extra", 0.0),
+                    elevation=cam.elevation,
                     azimuth=cam.azimuth, fov=cam.fov, max_range=rmax, method=float(s.method),
                     d0=s.d0, w_vis=w.visibility,
                     w_centring=w.centring, w_cos=w.cos_xi, w_range=w.range,
@@ -645,6 +651,19 @@ class MPCPlanner:
         times = np.r_[max(t, estimate.t), max(t, estimate.t) + dt * (t_s + lens)]
         fc = sigma_point_forecast(estimate, times, self.s.recapture_process)
         return np.asarray(fc.positions)[:, 1:, :], np.asarray(fc.weights)
+
+    def _tau_from_uncertainty(self, x0: np.ndarray, estimate: Estimate | None) -> float:
+        """Extra growth of tau along the horizon from the estimate's speed and heading
+        uncertainty: the predicted target's spread grows at ``sqrt((v s_psi)^2 + s_v^2)`` m/s,
+        seen from the aircraft's height that is an angle rate, about ``sin(mu/2)`` times it in
+        ``cos xi`` units; times ``tau_uncertainty``."""
+        k = self.s.tau_uncertainty
+        if k <= 0.0 or estimate is None:
+            return 0.0
+        P, v = np.asarray(estimate.cov), float(estimate.mean[2])
+        rate = math.sqrt((v**2) * max(P[3, 3], 0.0) + max(P[2, 2], 0.0))
+        h = max(-float(x0[2]), 10.0)
+        return k * math.sin(self.camera.fov / 2.0) * rate / h
 
     def is_lost(self, t: float, estimate: Estimate | None) -> bool:
         """The documented "target lost" rule (module doc); updates the detection clock."""
@@ -688,6 +707,7 @@ class MPCPlanner:
             recap = lost and estimate is not None and len(self._variants) > 1
             var = self._variants[1 if recap else 0]
             sigma = self._sigma(t, dt, estimate) if recap else None
+            self._tau_extra = self._tau_from_uncertainty(x0, estimate)
             p = self._params(x0, target, t, dt, s.tau, sigma)
             cands = self._candidates(var, t, dt, x0, p, seen, lost)
             best = min(cands, key=lambda c: c.score)

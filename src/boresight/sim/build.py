@@ -145,6 +145,7 @@ def build_planner(sc: Scenario, params: AircraftParams, env: Envelope, cam: Came
                              period=sc.planner.replan_period_s))
     m, o = sc.planner.mpc, sc.objective
     wanted = dict(nodes=m.nodes, substeps=m.substeps, tau=m.tau, tau_rate=m.tau_rate_per_s,
+                  tau_uncertainty=m.tau_uncertainty,
                   max_solve_time_s=m.max_solve_time_s,
                   max_cold_solve_time_s=m.max_solve_time_s, max_iter=m.max_iter,
                   max_cold_iter=m.max_iter, recapture=m.recapture, jit=m.jit,

@@ -267,6 +267,10 @@ class MPCSpec(_Model):
     tau: float = Field(0.02, gt=0, le=1, description="Sharpness of the smooth visibility "
                        "0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)) at the start of the "
                        "horizon.")
+    tau_uncertainty: float = Field(1.5, ge=0, le=100, description="With a filter's estimate, "
+                                   "tau also grows along the horizon with the estimate's "
+                                   "predicted spread (speed and heading uncertainty), times "
+                                   "this factor; 0 plans on the mean alone.")
     tau_rate_per_s: float = Field(0.001, ge=0, le=1, description="Growth of tau along the "
                                   "horizon: tau(t) = tau + tau_rate_per_s * t.")
     max_iter: int = Field(60, ge=1, le=3000, description="IPOPT iteration cap of one solve "
