@@ -45,6 +45,20 @@ def test_autopilot_clips_commands_to_envelope():
     assert np.max(np.linalg.norm(xs[:, 3:6], axis=1)) <= ENV.airspeed_max
 
 
+@pytest.mark.parametrize("pitch_deg, airspeed", [(26.0, 24.0), (-25.0, 28.0), (27.0, 16.0)])
+def test_autopilot_push_over_keeps_angle_of_attack(pitch_deg, airspeed):
+    """Reversing a steep climb or dive stays within the normal-force limits, so the
+    angle of attack stays inside the envelope (measured before the limit: -7.8 deg)."""
+    x0 = initial_state(0, 0, 150, airspeed, 0)
+    x0[6], x0[7] = math.radians(15.0), math.radians(pitch_deg)
+    x0[3], x0[5] = airspeed, 0.0                      # flying along the nose, alpha 0
+    xs = fly(x0, (math.radians(-25.0), math.radians(-pitch_deg), 22.0), 6)
+    alpha = np.degrees(np.arctan2(xs[:, 5], xs[:, 3]))
+    assert alpha.min() >= math.degrees(ENV.alpha_min) - 0.5
+    assert alpha.max() <= math.degrees(ENV.alpha_max) + 0.5
+    assert abs(xs[-1, 7] + math.radians(pitch_deg)) < math.radians(3.0)  # and it gets there
+
+
 def test_orbit_radius_points_camera_at_centre():
     cam = Camera(elevation=math.radians(30), azimuth=math.radians(90))
     R = orbit_radius_for_camera(cam, 120.0, 16.0, 9.81, +1, ENV.roll_max)

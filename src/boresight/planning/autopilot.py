@@ -67,6 +67,16 @@ class Autopilot:
         r_c += k.k_vel * v / max(u, 1.0)
         p_c = np.clip(p_c, -k.margin * env.p_max, k.margin * env.p_max)
         q_c = np.clip(q_c, -k.margin * env.q_max, k.margin * env.q_max)
+        # normal-force limit: holding w = 0 at pitch rate q needs f_z = -m (q u - p v) - m g
+        # cos(theta) cos(phi) (eq. 2); keep that within [fz_min, fz_max] (with the margin) so
+        # a push-over or pull-up never asks for more lift than the envelope allows (which
+        # would leave the angle of attack)
+        gz = g * np.cos(theta) * np.cos(phi) - p * v
+        u_eff = max(float(u), 1.0)
+        q_lo = -(k.margin * env.fz_max / m + gz) / u_eff
+        q_hi = -(k.margin * env.fz_min / m + gz) / u_eff
+        if q_lo <= q_hi:
+            q_c = float(np.clip(q_c, q_lo, q_hi))
         r_c = np.clip(r_c, -k.margin * env.r_max, k.margin * env.r_max)
 
         # moments: invert eq. 4 for the desired angular accelerations
