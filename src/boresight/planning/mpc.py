@@ -495,6 +495,7 @@ class MPCPlanner:
         self._t_solved = -math.inf
         self._t_detect = -math.inf
         self._rejected = False
+        self._tau_extra = 0.0   # tau growth from the estimate's uncertainty (this replan)
         self.horizon_policy.reset()
 
     def _unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -617,7 +618,7 @@ class MPCPlanner:
         ma = s.margin_angle
         pg = np.zeros(_NG)
         pg[0:12], pg[12:18] = x0, self._u_last
-        vals = dict(dt=dt, tau=tau, tau_rate=s.tau_rate + getattr(self, "_tau_extra", 0.0),
+        vals = dict(dt=dt, tau=tau, tau_rate=s.tau_rate + self._tau_extra,
                     elevation=cam.elevation,
                     azimuth=cam.azimuth, fov=cam.fov, max_range=rmax, method=float(s.method),
                     d0=s.d0, w_vis=w.visibility,
