@@ -12,7 +12,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "boresight"
 
 #: floors from the bottom; a module may import its own floor and the ones below
 FLOORS = [
-    ["boresight", "boresight._backend"],
+    ["boresight", "boresight._backend", "boresight._native"],
     ["boresight.frames", "boresight.target.model", "boresight.target.state"],
     ["boresight.aircraft", "boresight.camera", "boresight.target"],
     ["boresight.objectives", "boresight.estimation", "boresight.sensor", "boresight.plant"],

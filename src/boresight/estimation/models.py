@@ -119,9 +119,11 @@ class ProcessModel:
         c, s = math.cos(psi), math.sin(psi)
         B = np.array([[c, -v * s], [s, v * c]])
         Qc = self.Qc()
-        top = dt ** 3 / 3.0 * B @ Qc @ B.T
-        off = dt ** 2 / 2.0 * B @ Qc
-        Q = np.block([[top, off], [off.T, dt * Qc]])
+        Q = np.empty((4, 4))
+        Q[:2, :2] = dt ** 3 / 3.0 * B @ Qc @ B.T
+        Q[:2, 2:] = off = dt ** 2 / 2.0 * B @ Qc
+        Q[2:, :2] = off.T
+        Q[2:, 2:] = dt * Qc
         return 0.5 * (Q + Q.T)
 
 

@@ -54,7 +54,7 @@ class Plan:
         if self.feedback is not None:
             return self.feedback(t, x)
         assert self.controls is not None and self.node_dt > 0
-        k = int(np.clip((t - self.t0) // self.node_dt, 0, len(self.controls) - 1))
+        k = int(min(max((t - self.t0) // self.node_dt, 0.0), len(self.controls) - 1))
         return self.controls[k]
 
     def setpoint(self, t: float, x: np.ndarray) -> Setpoint:

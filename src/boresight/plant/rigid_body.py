@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from boresight._native import native
 from boresight.aircraft import AircraftParams, rk4_step
 
 __all__ = ["RigidBodyPlant"]
@@ -21,12 +22,13 @@ __all__ = ["RigidBodyPlant"]
 @functools.lru_cache(maxsize=16)
 def _step_function(params: AircraftParams, dt: float):
     """One RK4 step of :func:`boresight.aircraft.rk4_step` as a CasADi function: the same
-    code traced once on symbols and evaluated by CasADi's virtual machine, which does the very
-    same floating-point operations as numpy (bit for bit) at a fraction of the Python cost."""
+    code traced once on symbols, compiled to C and called natively (:func:`boresight._native.
+    native`; CasADi's virtual machine without a compiler), which does the very same
+    floating-point operations as numpy (bit for bit) at a small fraction of the Python cost."""
     import casadi as ca
 
     x, u = ca.SX.sym("x", 12), ca.SX.sym("u", 6)
-    return ca.Function("rigid_body_step", [x, u], [rk4_step(x, u, params, dt)])
+    return native(ca.Function("rigid_body_step", [x, u], [rk4_step(x, u, params, dt)]))
 
 
 @dataclass

@@ -2,20 +2,19 @@
 
 ``scatter`` sums per-node derivative blocks (the output of a mapped node function) into one
 sparse NLP matrix; ``compile_functions`` turns CasADi functions into gcc-compiled shared
-libraries in a content-addressed, per-machine cache (``cache_dir``).
+libraries in a content-addressed, per-machine cache (:mod:`boresight._native`).
 """
 
 from __future__ import annotations
 
-import hashlib
-import os
-import subprocess
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from boresight._native import NativeFunction, cache_dir, compile_library
 
 __all__ = ["scatter", "cache_dir", "compile_functions"]
 
@@ -59,70 +58,29 @@ def scatter(blocks: Any, gidx: np.ndarray, row_block: int | None, nrow: int, nco
     return ca.sparsity_cast(ca.mtimes(A, nz), sp_out)
 
 
-def cache_dir() -> Path:
-    d = Path(os.environ.get("BORESIGHT_CACHE_DIR",
-                            Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-                            / "boresight" / "casadi"))
-    d.mkdir(parents=True, exist_ok=True)
-    return d
-
-
 def compile_functions(funcs: list[ca.Function], flags: str,
-                      on_build: Callable[[str], None] | None = None
-                      ) -> tuple[list[ca.Function], bool, str | None]:
-    """C code of each function compiled with gcc (in parallel, silently) into a
-    content-addressed cache; ``on_build(message)`` is called before gcc starts.
+                      on_build: Callable[[str], None] | None = None,
+                      native_calls: int = 0) -> tuple[list[Any], bool, str | None]:
+    """C code of each function compiled with gcc (:func:`boresight._native.compile_library`);
+    ``on_build(message)`` is called before gcc starts. The last ``native_calls`` functions
+    come back as :class:`~boresight._native.NativeFunction` (for numeric calls from Python),
+    the others as CasADi ``external`` functions (for the solver).
 
     Returns ``(functions, compiled_now, error)``. If code generation or the compiler fails
     (gcc missing, a compile error, an unwritable cache), the CasADi virtual-machine functions
     are returned with ``error`` saying why -- slower solves, the same results -- the failure is
     reported through ``on_build``, and no partial file is left in the cache.
     """
-    jobs: list[tuple[subprocess.Popen, Path, Path, Path]] = []
-    written: list[Path] = []
     try:
-        out = []
-        for f in funcs:
-            # the cache key is the function itself (its serialized expression graph: the same
-            # for the same maths, and cheaper to make than the C code, which only a miss needs)
-            key = hashlib.sha1((f.serialize() + flags + ca.__version__).encode()
-                               ).hexdigest()[:16]
-            so = cache_dir() / f"{f.name()}_{key}.so"
-            if not so.exists():
-                cg = ca.CodeGenerator(f.name() + ".c", {"with_header": False})
-                cg.add(f)
-                code = cg.dump()
-                if not jobs and on_build is not None:
-                    on_build("compiling the MPC solver once for this machine (~60 s; cached in "
-                             f"{cache_dir()})")
-                c_path = so.with_suffix(f".{os.getpid()}.c")
-                tmp = so.with_suffix(f".{os.getpid()}.tmp")
-                written += [c_path, tmp]
-                c_path.write_text(code)
-                jobs.append((subprocess.Popen([os.environ.get("BORESIGHT_CC", "gcc"),
-                                               *flags.split(), "-fPIC", "-shared", str(c_path),
-                                               "-o", str(tmp), "-lm"],
-                                              stdout=subprocess.DEVNULL,
-                                              stderr=subprocess.PIPE), tmp, so, c_path))
-            out.append((f.name(), so))
-        failed = None
-        for proc, tmp, so, _ in jobs:
-            _, err = proc.communicate()
-            if proc.returncode != 0 and failed is None:
-                text = " ".join(err.decode(errors="replace").split())
-                failed = f"the C compiler failed: {text[-300:]}"
-            elif proc.returncode == 0 and failed is None:
-                os.replace(tmp, so)
-        if failed is not None:
-            raise RuntimeError(failed)
-        if jobs and on_build is not None:
+        libs, now = compile_library(
+            funcs, flags, on_build,
+            f"compiling the MPC solver once for this machine (~60 s; cached in {cache_dir()})")
+        if now and on_build is not None:
             on_build("MPC solver compiled")
-        return [ca.external(name, str(so)) for name, so in out], bool(jobs), None
+        first = len(funcs) - native_calls
+        return [ca.external(f.name(), str(so)) if i < first else NativeFunction(f.name(), so)
+                for i, (f, so) in enumerate(zip(funcs, libs))], now, None
     except Exception as exc:  # noqa: BLE001 - fall back to the CasADi virtual machine
-        for proc, *_ in jobs:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
         msg = " ".join(str(exc).split()) or type(exc).__name__
         if isinstance(exc, FileNotFoundError):
             msg = f"no C compiler found ({exc.filename or 'gcc'})"
@@ -130,6 +88,3 @@ def compile_functions(funcs: list[ca.Function], flags: str,
             on_build(f"warning: the MPC solver could not be compiled ({msg}); solving with "
                      "CasADi's virtual machine instead (same plans, several times slower)")
         return funcs, False, msg
-    finally:
-        for p in written:
-            p.unlink(missing_ok=True)

@@ -103,7 +103,7 @@ class Transcription:
         if settings.solver.jit:
             flat, self.compiled_now, self.codegen_error = compile_functions(
                 [f for fs in node_fns for f in fs] + [Fint, Fstep], settings.solver.jit_flags,
-                on_build)
+                on_build, native_calls=2)
             node_fns = [flat[4 * i:4 * i + 4] for i in range(len(node_fns))]
             Fint, Fstep = flat[-2:]
         self.integrate, self.step = Fint, Fstep

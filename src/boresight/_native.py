@@ -1,0 +1,167 @@
+"""CasADi functions compiled to C and called without CasADi's Python layer.
+
+``compile_library`` generates the C code of CasADi functions and compiles it with gcc into a
+content-addressed, per-machine cache (``cache_dir``). ``NativeFunction`` calls one compiled
+function through ``ctypes`` on numpy buffers: the same floating-point operations as CasADi's
+virtual machine (bit for bit: no fast-math, no contraction into fused multiply-adds), ~2 µs a
+call instead of the ~50 µs CasADi's Python wrapper spends converting arguments. ``native``
+does both and falls back to the CasADi function itself when no compiler is available.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["cache_dir", "compile_library", "NativeFunction", "native", "EXACT_FLAGS"]
+
+#: compiler flags that keep the virtual machine's arithmetic exactly
+EXACT_FLAGS = "-O2 -ffp-contract=off"
+
+
+def cache_dir() -> Path:
+    d = Path(os.environ.get("BORESIGHT_CACHE_DIR",
+                            Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+                            / "boresight" / "casadi"))
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def compile_library(funcs: list[ca.Function], flags: str,
+                    on_build: Callable[[str], None] | None = None,
+                    message: str = "") -> tuple[list[Path], bool]:
+    """The shared library of each function, compiled with gcc (in parallel, silently) into the
+    cache unless it is there; ``on_build(message)`` is called before gcc starts.
+
+    Returns ``(libraries, compiled_now)``. Raises ``RuntimeError`` / ``OSError`` when code
+    generation or the compiler fails; no partial file is left in the cache.
+    """
+    jobs: list[tuple[subprocess.Popen, Path, Path]] = []
+    written: list[Path] = []
+    try:
+        out = []
+        for f in funcs:
+            # the cache key is the function itself (its serialized expression graph: the same
+            # for the same maths, and cheaper to make than the C code, which only a miss needs)
+            key = hashlib.sha1((f.serialize() + flags + ca.__version__).encode()
+                               ).hexdigest()[:16]
+            so = cache_dir() / f"{f.name()}_{key}.so"
+            if not so.exists():
+                cg = ca.CodeGenerator(f.name() + ".c", {"with_header": False})
+                cg.add(f)
+                code = cg.dump()
+                if not jobs and on_build is not None and message:
+                    on_build(message)
+                c_path = so.with_suffix(f".{os.getpid()}.c")
+                tmp = so.with_suffix(f".{os.getpid()}.tmp")
+                written += [c_path, tmp]
+                c_path.write_text(code)
+                jobs.append((subprocess.Popen([os.environ.get("BORESIGHT_CC", "gcc"),
+                                               *flags.split(), "-fPIC", "-shared", str(c_path),
+                                               "-o", str(tmp), "-lm"],
+                                              stdout=subprocess.DEVNULL,
+                                              stderr=subprocess.PIPE), tmp, so))
+            out.append(so)
+        failed = None
+        for proc, tmp, so in jobs:
+            _, err = proc.communicate()
+            if proc.returncode != 0 and failed is None:
+                text = " ".join(err.decode(errors="replace").split())
+                failed = f"the C compiler failed: {text[-300:]}"
+            elif proc.returncode == 0 and failed is None:
+                os.replace(tmp, so)
+        if failed is not None:
+            raise RuntimeError(failed)
+        return out, bool(jobs)
+    except BaseException:
+        for proc, *_ in jobs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        raise
+    finally:
+        for p in written:
+            p.unlink(missing_ok=True)
+
+
+class NativeFunction:
+    """The function ``name`` of a compiled ``library`` (dense inputs and outputs) called
+    through ``ctypes``.
+
+    Calling it with array-likes returns numpy arrays of the outputs' shapes (one output: the
+    array, several: a tuple). Everything else (``map``, ``name``, symbolic calls) is that of
+    ``.function``, the library loaded as a CasADi ``external``. Buffers are per thread.
+    """
+
+    def __init__(self, name: str, library: Path) -> None:
+        self.library = Path(library)
+        self.function = f = ca.external(name, str(self.library))
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"{f.name()}: input {i} is not dense")
+        for i in range(f.n_out()):
+            if not f.sparsity_out(i).is_dense():
+                raise ValueError(f"{f.name()}: output {i} is not dense")
+        self._in = [f.size_in(i) for i in range(f.n_in())]
+        self._out = [f.size_out(i) for i in range(f.n_out())]
+        self._sizes = (max(f.sz_arg(), 1), max(f.sz_res(), 1), max(f.sz_iw(), 1),
+                       max(f.sz_w(), 1))
+        fn = getattr(ctypes.CDLL(str(self.library)), f.name())
+        fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        fn.restype = ctypes.c_int
+        self._fn = fn
+        self._local = threading.local()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return NativeFunction, (self.function.name(), self.library)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self.function, name)
+
+    def _buffers(self) -> tuple[list[np.ndarray], list[np.ndarray], tuple[int, ...]]:
+        b = getattr(self._local, "b", None)
+        if b is None:
+            n_arg, n_res, n_iw, n_w = self._sizes
+            ins = [np.zeros(r * c) for r, c in self._in]
+            outs = [np.zeros(r * c) for r, c in self._out]
+            iw, w = np.zeros(n_iw, dtype=np.int64), np.zeros(n_w)
+            arg = (ctypes.c_void_p * n_arg)(*[a.ctypes.data for a in ins])
+            res = (ctypes.c_void_p * n_res)(*[a.ctypes.data for a in outs])
+            keep = (arg, res, iw, w)
+            b = self._local.b = (ins, outs, (ctypes.addressof(arg), ctypes.addressof(res),
+                                             iw.ctypes.data, w.ctypes.data), keep)
+        return b[0], b[1], b[2]
+
+    def __call__(self, *args: Any) -> Any:
+        if len(args) != len(self._in):
+            raise TypeError(f"{self.function.name()} takes {len(self._in)} arguments, "
+                            f"got {len(args)}")
+        ins, outs, ptrs = self._buffers()
+        for buf, a in zip(ins, args):
+            buf[:] = np.ravel(np.asarray(a, dtype=float), order="F")
+        if self._fn(*ptrs, 0) != 0:
+            raise RuntimeError(f"{self.function.name()} failed")
+        res = [o.reshape(shape, order="F").copy() for o, shape in zip(outs, self._out)]
+        return res[0] if len(res) == 1 else tuple(res)
+
+
+def native(f: ca.Function) -> Callable[..., Any]:
+    """``f`` compiled (:data:`EXACT_FLAGS`) and called natively, or ``f`` itself when it
+    cannot be compiled (no compiler, an unwritable cache): the same numbers either way."""
+    try:
+        (so,), _ = compile_library([f], EXACT_FLAGS)
+        return NativeFunction(f.name(), so)
+    except Exception:  # noqa: BLE001 - the virtual machine computes the same
+        return f
+

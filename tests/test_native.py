@@ -1,0 +1,106 @@
+"""Compiled model functions called natively compute exactly what CasADi's virtual machine does."""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+import threading
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from boresight._native import NativeFunction, native
+from boresight.aircraft import AircraftParams, rk4_step
+from boresight.plant.rigid_body import RigidBodyPlant
+
+
+def _step(params: AircraftParams, dt: float) -> ca.Function:
+    x, u = ca.SX.sym("x", 12), ca.SX.sym("u", 6)
+    return ca.Function("test_rk4_step", [x, u], [rk4_step(x, u, params, dt)])
+
+
+def _random_states(rng: np.random.Generator, n: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    out = []
+    for _ in range(n):
+        x = np.r_[rng.normal(size=3) * 100.0, 22.0 + rng.normal(size=3),
+                  rng.normal(size=6) * 0.3]
+        u = rng.normal(size=6) * [5.0, 1.0, 100.0, 1.0, 1.0, 1.0]
+        out.append((x, u))
+    return out
+
+
+def test_native_step_is_bit_identical_to_the_virtual_machine():
+    f = _step(AircraftParams.aerosonde(), 0.02)
+    nf = native(f)
+    assert isinstance(nf, NativeFunction), "gcc is on every supported machine"
+    for x, u in _random_states(np.random.default_rng(0), 500):
+        want = np.asarray(f(x, u)).reshape(12)
+        got = nf(x, u)
+        assert got.shape == (12, 1)
+        assert np.array_equal(got.reshape(12), want)
+
+
+def test_matrix_outputs_keep_their_shape_and_column_order():
+    x, h = ca.SX.sym("x", 3), ca.SX.sym("h")
+    f = ca.Function("test_cols", [x, h], [ca.horzcat(x, 2 * x * h, x ** 2), ca.sum1(x) * h])
+    nf = native(f)
+    a, b = nf([1.0, 2.0, 3.0], 0.5)
+    wa, wb = f([1.0, 2.0, 3.0], 0.5)
+    assert a.shape == (3, 3) and np.array_equal(a, np.asarray(wa))
+    assert b.shape == (1, 1) and b[0, 0] == float(wb) == 3.0
+
+
+def test_a_wrong_argument_count_or_size_is_an_error():
+    nf = native(_step(AircraftParams.aerosonde(), 0.02))
+    with pytest.raises(TypeError, match="takes 2 arguments"):
+        nf(np.zeros(12))
+    with pytest.raises(ValueError):
+        nf(np.zeros(11), np.zeros(6))
+
+
+def test_threads_get_their_own_buffers_and_pickling_reloads_the_library():
+    f = _step(AircraftParams.aerosonde(), 0.02)
+    nf = native(f)
+    cases = _random_states(np.random.default_rng(1), 200)
+    want = [np.asarray(f(x, u)).reshape(12) for x, u in cases]
+    bad: list[int] = []
+
+    def work(offset: int) -> None:
+        for i in range(len(cases)):
+            j = (i + offset) % len(cases)
+            if not np.array_equal(nf(*cases[j]).reshape(12), want[j]):
+                bad.append(j)
+
+    threads = [threading.Thread(target=work, args=(k * 37,)) for k in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not bad
+    again = pickle.loads(pickle.dumps(nf))
+    assert np.array_equal(again(*cases[0]).reshape(12), want[0])
+    assert again.name() == "test_rk4_step"
+
+
+def test_without_a_compiler_the_virtual_machine_is_used(monkeypatch, tmp_path):
+    monkeypatch.setenv("BORESIGHT_CC", "no-such-compiler")
+    monkeypatch.setenv("BORESIGHT_CACHE_DIR", str(tmp_path))
+    f = _step(dataclasses.replace(AircraftParams.aerosonde(), mass=12.5), 0.01)
+    assert native(f) is f
+    assert not list(tmp_path.iterdir())          # nothing half-written in the cache
+
+
+def test_the_plant_flies_the_same_states_as_the_model_integrated_by_hand():
+    params = AircraftParams.aerosonde()
+    plant = RigidBodyPlant(params)
+    plant.reset()
+    x = np.r_[0.0, 0.0, -100.0, 22.0, 0.0, 0.5, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0]
+    f = _step(params, 0.02)
+    xv = x.copy()
+    for k in range(200):
+        u = np.array([2.0, 0.0, -params.mass * 9.81, 0.1 * np.sin(k / 20), 0.05, 0.0])
+        x = plant.step(x, u, np.zeros(3), 0.02)
+        xv = np.asarray(f(xv, u)).reshape(12)
+    assert x.shape == (12,)
+    assert np.array_equal(x, xv)
