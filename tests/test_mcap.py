@@ -37,8 +37,10 @@ def _check(value, schema, where):
     """The message follows the schema boresight declares (types of every declared field)."""
     kind = schema.get("type")
     if value is None:
-        assert kind == "number", f"{where}: null"     # non-finite numbers only
+        assert kind == ["number", "null"], f"{where}: null where the schema says {kind}"
         return
+    if isinstance(kind, list):                        # a nullable number that has a value
+        kind = "number"
     if kind == "object":
         assert isinstance(value, dict), where
         assert set(value) <= set(schema["properties"]), f"{where}: {set(value)}"
@@ -88,23 +90,48 @@ def test_every_channel_is_written_under_its_foxglove_schema(recorded):
 
 def test_transforms_and_poses_are_the_runs(recorded):
     run, msgs = recorded
-    tf = [(t, m) for t, m in msgs["/tf"] if m["child_frame_id"] == "uav"]
+    assert all(len(m["transforms"]) == 3 for _, m in msgs["/tf"])   # one message a sample
+    flat = [(t, x) for t, m in msgs["/tf"] for x in m["transforms"]]
+    tf = [(t, m) for t, m in flat if m["child_frame_id"] == "uav"]
     for t, m in tf[::7]:
         k = int(round(t / run.info.dt))
         p = m["translation"]
         np.testing.assert_allclose([p["x"], p["y"], p["z"]], run.x[k, 0:3], atol=1e-9)
         np.testing.assert_allclose(_matrix(m["rotation"]),
                                    np.asarray(R_bv(*run.x[k, 6:9]), float), atol=1e-9)
-    world = next(m for _, m in msgs["/tf"] if m["child_frame_id"] == "ned")
+    world = next(m for _, m in flat if m["child_frame_id"] == "ned")
     # the fixed frame is east-north-up: north maps to y, down to -z
     np.testing.assert_allclose(_matrix(world["rotation"]) @ [1.0, 0.0, 0.0], [0, 1, 0],
                                atol=1e-12)
     np.testing.assert_allclose(_matrix(world["rotation"]) @ [0.0, 0.0, 1.0], [0, 0, -1],
                                atol=1e-12)
-    cam = next(m for _, m in msgs["/tf"] if m["child_frame_id"] == "camera")
+    cam = next(m for _, m in flat if m["child_frame_id"] == "camera")
     axis = _matrix(cam["rotation"]) @ [0.0, 0.0, 1.0]         # camera z = the optical axis
     el = run.info.camera.mount.elevation
     np.testing.assert_allclose(axis, [math.cos(el), 0.0, math.sin(el)], atol=1e-12)
+
+
+def test_a_viewer_that_jumps_to_a_time_gets_the_whole_scene(recorded):
+    """After a seek a viewer shows the last message of each channel: so one message per
+    channel and instant holds everything of its kind, and the paths have their own channel."""
+    run, msgs = recorded
+    for topic in ("/tf", "/scene", "/scene/estimate", "/scene/paths"):
+        times = [t for t, _ in msgs[topic]]
+        assert len(times) == len(set(times)), topic
+    ids = {e["id"] for _, m in msgs["/scene"] for e in m["entities"]}
+    assert ids == {"footprint", "frustum", "line_of_sight", "target"}
+    assert all(len(m["entities"]) == 4 for _, m in msgs["/scene"])
+    (t0, paths), = msgs["/scene/paths"]
+    assert t0 == 0.0 and {e["id"] for e in paths["entities"]} == {"uav_path", "target_track"}
+    assert all(len(m["entities"]) == 1 for _, m in msgs["/scene/estimate"])
+
+
+def test_every_points_annotation_has_outline_colors(recorded):
+    """Foxglove's PointsAnnotation requires ``outline_colors`` (an Image panel that reads it
+    fails on a message without it)."""
+    _, msgs = recorded
+    pts = [p for _, ann in msgs["/camera/annotations"] for p in ann["points"]]
+    assert pts and all(p["outline_colors"] == [] for p in pts)
 
 
 def test_camera_annotations_show_the_target_and_the_detections(recorded):
@@ -147,6 +174,21 @@ def test_run_with_mcap_writes_it_into_the_run_folder(tmp_path):
     r = cli("run", "straight", "--out", out, "--no-figures", "--mcap", "--set", "duration_s=4")
     assert r.returncode == 0, r.stderr
     assert (out / "run.mcap").read_bytes()[:8] == b"\x89MCAP0\r\n"
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_a_failed_write_leaves_no_file(recorded, tmp_path, monkeypatch):
+    import boresight.mcap as bm
+
+    run, _ = recorded
+
+    def broken(run):
+        yield 0.0, "/boresight/state", {"t_s": float("nan")}   # not JSON: the write fails
+
+    monkeypatch.setattr(bm, "run_messages", broken)
+    with pytest.raises(ValueError):
+        write_mcap(run, tmp_path / "run.mcap")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_mcap_without_the_extra_says_what_to_install_and_writes_nothing(tmp_path):

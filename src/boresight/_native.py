@@ -148,11 +148,11 @@ class NativeFunction:
             raise TypeError(f"{self.function.name()} takes {len(self._in)} arguments, "
                             f"got {len(args)}")
         ins, outs, ptrs = self._buffers()
-        for buf, a in zip(ins, args):
+        for buf, a in zip(ins, args, strict=True):
             buf[:] = np.ravel(np.asarray(a, dtype=float), order="F")
         if self._fn(*ptrs, 0) != 0:
             raise RuntimeError(f"{self.function.name()} failed")
-        res = [o.reshape(shape, order="F").copy() for o, shape in zip(outs, self._out)]
+        res = [o.reshape(shape, order="F").copy() for o, shape in zip(outs, self._out, strict=True)]
         return res[0] if len(res) == 1 else tuple(res)
 
 

@@ -6,16 +6,22 @@ Frames: ``world`` (east, north, up, for the 3-D panel) > ``ned`` (the run's fram
 optical axis, x right and y down the image, which is Foxglove's camera convention). Times are
 the run's seconds from 0.
 
+Each channel's message holds everything of its kind at that instant (all transforms, all
+entities of a scene channel), so a viewer that jumps to a time and shows the last message of
+each channel shows the whole scene.
+
 =====================  =========================  ==============================================
 channel                schema                     content
 =====================  =========================  ==============================================
-``/tf``                foxglove.FrameTransform    world>ned (fixed), ned>uav (the pose),
-                                                  uav>camera (the mount, eqs. 8-9)
+``/tf``                foxglove.FrameTransforms   world>ned (fixed), ned>uav (the pose),
+                                                  uav>camera (the mount, eqs. 8-9), together
 ``/uav/pose``          foxglove.PoseInFrame       aircraft position and attitude in ``ned``
 ``/target/truth``      foxglove.PoseInFrame       target position, heading as yaw
 ``/target/estimate``   foxglove.PoseInFrame       the filter's mean at each camera frame
-``/scene``             foxglove.SceneUpdate       paths, footprint, cone edge (frustum), line of
-                                                  sight, target, the estimate's 2-sigma ellipse
+``/scene``             foxglove.SceneUpdate       footprint, cone edge (frustum), line of sight,
+                                                  target
+``/scene/paths``       foxglove.SceneUpdate       the whole paths of the aircraft and the target
+``/scene/estimate``    foxglove.SceneUpdate       the estimate's 2-sigma ellipse
 ``/plan/path``         foxglove.PosesInFrame      the planner's predicted path at each replan
 ``/camera/calibration``  foxglove.CameraCalibration  pinhole ``K`` of the camera
 ``/camera/image``      foxglove.CompressedImage   a blank frame of the camera's size (a canvas)
@@ -32,6 +38,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+import os
 import struct
 import zlib
 from pathlib import Path
@@ -81,6 +88,7 @@ def _obj(props: dict[str, Any], title: str | None = None) -> dict[str, Any]:
 
 _NUM, _INT, _STR, _BOOL = ({"type": "number"}, {"type": "integer"}, {"type": "string"},
                            {"type": "boolean"})
+_NUM_OR_NULL = {"type": ["number", "null"]}   # a value that can be undefined (no detection)
 _TIME = _obj({"sec": _INT, "nsec": _INT}, "time")
 _VEC3 = _obj({"x": _NUM, "y": _NUM, "z": _NUM}, "foxglove.Vector3")
 _PT2 = _obj({"x": _NUM, "y": _NUM}, "foxglove.Point2")
@@ -97,7 +105,8 @@ _ENTITY = _obj({"timestamp": _TIME, "frame_id": _STR, "id": _STR,
                 "frame_locked": _BOOL, "lines": _ARR(_LINE), "spheres": _ARR(_SHAPE),
                 "cubes": _ARR(_SHAPE)}, "foxglove.SceneEntity")
 _POINTS_ANN = _obj({"timestamp": _TIME, "type": _INT, "points": _ARR(_PT2),
-                    "outline_color": _COLOR, "fill_color": _COLOR, "thickness": _NUM},
+                    "outline_color": _COLOR, "outline_colors": _ARR(_COLOR),
+                    "fill_color": _COLOR, "thickness": _NUM},
                    "foxglove.PointsAnnotation")
 _CIRCLE_ANN = _obj({"timestamp": _TIME, "position": _PT2, "diameter": _NUM, "thickness": _NUM,
                     "fill_color": _COLOR, "outline_color": _COLOR}, "foxglove.CircleAnnotation")
@@ -105,10 +114,10 @@ _TEXT_ANN = _obj({"timestamp": _TIME, "position": _PT2, "text": _STR, "font_size
                   "text_color": _COLOR, "background_color": _COLOR},
                  "foxglove.TextAnnotation")
 _IN_FRAME = {"timestamp": _TIME, "frame_id": _STR}
+_TRANSFORM = _obj({"timestamp": _TIME, "parent_frame_id": _STR, "child_frame_id": _STR,
+                   "translation": _VEC3, "rotation": _QUAT}, "foxglove.FrameTransform")
 SCHEMAS: dict[str, dict[str, Any]] = {
-    "foxglove.FrameTransform": _obj({"timestamp": _TIME, "parent_frame_id": _STR,
-                                     "child_frame_id": _STR, "translation": _VEC3,
-                                     "rotation": _QUAT}),
+    "foxglove.FrameTransforms": _obj({"transforms": _ARR(_TRANSFORM)}),
     "foxglove.PoseInFrame": _obj({**_IN_FRAME, "pose": _POSE}),
     "foxglove.PosesInFrame": _obj({**_IN_FRAME, "poses": _ARR(_POSE)}),
     "foxglove.SceneUpdate": _obj({"deletions": _ARR(_obj({"timestamp": _TIME, "type": _INT,
@@ -124,19 +133,23 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                                        "points": _ARR(_POINTS_ANN), "texts": _ARR(_TEXT_ANN)}),
     "boresight.State": _obj({k: _NUM for k in (
         "t_s", "xi_deg", "half_fov_deg", "in_view", "roll_deg", "pitch_deg", "yaw_deg",
-        "altitude_m", "airspeed_mps", "horizon_s", "ground_distance_m")}),
-    "boresight.Frame": _obj({"t_s": _NUM, "kind": _STR, "accepted": _INT, "u_px": _NUM,
-                             "v_px": _NUM, "error_north_m": _NUM, "error_east_m": _NUM,
-                             "sigma2_north_m": _NUM, "sigma2_east_m": _NUM, "nis": _NUM}),
+        "altitude_m", "airspeed_mps")} | {"horizon_s": _NUM_OR_NULL,
+                                           "ground_distance_m": _NUM_OR_NULL}),
+    "boresight.Frame": _obj({"t_s": _NUM, "kind": _STR, "accepted": _INT,
+                             "u_px": _NUM_OR_NULL, "v_px": _NUM_OR_NULL,
+                             "error_north_m": _NUM, "error_east_m": _NUM,
+                             "sigma2_north_m": _NUM, "sigma2_east_m": _NUM,
+                             "nis": _NUM_OR_NULL}),
     "boresight.Replan": _obj({"t_s": _NUM, "time_ms": _NUM, "iterations": _NUM,
                               "status": _STR, "success": _BOOL, "fallback": _BOOL,
-                              "horizon_s": _NUM}),
+                              "horizon_s": _NUM_OR_NULL}),
 }
 #: channel -> schema name
 CHANNELS = {
-    "/tf": "foxglove.FrameTransform", "/uav/pose": "foxglove.PoseInFrame",
+    "/tf": "foxglove.FrameTransforms", "/uav/pose": "foxglove.PoseInFrame",
     "/target/truth": "foxglove.PoseInFrame", "/target/estimate": "foxglove.PoseInFrame",
-    "/scene": "foxglove.SceneUpdate", "/plan/path": "foxglove.PosesInFrame",
+    "/scene": "foxglove.SceneUpdate", "/scene/paths": "foxglove.SceneUpdate",
+    "/scene/estimate": "foxglove.SceneUpdate", "/plan/path": "foxglove.PosesInFrame",
     "/camera/calibration": "foxglove.CameraCalibration",
     "/camera/image": "foxglove.CompressedImage",
     "/camera/annotations": "foxglove.ImageAnnotations", "/boresight/state": "boresight.State",
@@ -192,10 +205,10 @@ def _finite(v: float) -> float | None:
 
 
 def _static(run: Run) -> list[tuple[float, str, Any]]:
-    """The whole paths, once at the start (they stay until replaced)."""
+    """The whole paths, once at the start on their own channel (they stay until replaced)."""
     x, tg = run.x, run.target
     step = max(1, len(run.t) // 2000)
-    return [(0.0, "/scene", {"deletions": [], "entities": [
+    return [(0.0, "/scene/paths", {"deletions": [], "entities": [
         _entity(0.0, "uav_path", lines=[_line(0, x[::step, 0:3], _rgba(0.12, 0.47, 0.71, 0.35),
                                               1.0)]),
         _entity(0.0, "target_track", lines=[_line(0, tg[::step, 0:3], _rgba(0.84, 0.15, 0.16,
@@ -211,9 +224,9 @@ def _pose_messages(run: Run, k: int, reach: float) -> list[tuple]:
     q_cam = quaternion(np.asarray(cam.mount.R_gb(), float) @ np.asarray(R_cg(), float))
     tf = [("world", "ned", _v3((0, 0, 0)), _Q_WORLD_NED), ("ned", "uav", _v3(x[0:3]), q_uav),
           ("uav", "camera", _v3((0, 0, 0)), q_cam)]
-    out: list[tuple] = [(t, "/tf", {"timestamp": stamp, "parent_frame_id": a,
-                                    "child_frame_id": b, "translation": tr, "rotation": q})
-                        for a, b, tr, q in tf]
+    out: list[tuple] = [(t, "/tf", {"transforms": [
+        {"timestamp": stamp, "parent_frame_id": a, "child_frame_id": b, "translation": tr,
+         "rotation": q} for a, b, tr, q in tf]})]
     out.append((t, "/uav/pose", {"timestamp": stamp, "frame_id": "ned",
                                  "pose": {"position": _v3(x[0:3]), "orientation": q_uav}}))
     q_tgt = quaternion(np.asarray(R_bv(0.0, 0.0, tg[4]), dtype=float))
@@ -249,10 +262,12 @@ def _annotations(run: Run, t: float, k: int, pix: np.ndarray, seg: np.ndarray,
     seen = bool(run.visible[k])
     points = [{"timestamp": stamp, "type": 4, "points": [{"x": float(a), "y": float(b)} for a, b
                                                          in seg.reshape(-1, 2)],
-               "outline_color": _rgba(0.45, 0.45, 0.45), "thickness": 1.0}]
+               "outline_color": _rgba(0.45, 0.45, 0.45), "outline_colors": [],
+               "thickness": 1.0}]
     if len(track) > 1:
         points.append({"timestamp": stamp, "type": 3, "points": track,
-                       "outline_color": _rgba(0.84, 0.15, 0.16, 0.6), "thickness": 2.0})
+                       "outline_color": _rgba(0.84, 0.15, 0.16, 0.6), "outline_colors": [],
+                       "thickness": 2.0})
     circles = [{"timestamp": stamp, "position": {"x": cx, "y": cy}, "diameter": 2 * r,
                 "thickness": 3.0, "fill_color": _rgba(0, 0, 0, 0),
                 "outline_color": GREEN if seen else GREY}]
@@ -265,7 +280,8 @@ def _annotations(run: Run, t: float, k: int, pix: np.ndarray, seg: np.ndarray,
     if det is not None:
         u, v, kind = det
         points.append({"timestamp": stamp, "type": 1, "points": [{"x": u, "y": v}],
-                       "outline_color": BLACK, "fill_color": BLACK, "thickness": 8.0})
+                       "outline_color": BLACK, "outline_colors": [], "fill_color": BLACK,
+                       "thickness": 8.0})
         texts.append({"timestamp": stamp, "position": {"x": u + 10, "y": v - 10}, "text": kind,
                       "font_size": 14.0, "text_color": BLACK,
                       "background_color": _rgba(1, 1, 1, 0.6)})
@@ -314,7 +330,7 @@ def _camera_messages(run: Run, pix: np.ndarray, spacing: float, reach: float) ->
             P = f.cov[i][0:2, 0:2]
             vals, vecs = np.linalg.eigh(0.5 * (P + P.T))
             yaw = math.atan2(vecs[1, 1], vecs[0, 1])   # the major axis, NED yaw
-            out.append((t, "/scene", {"deletions": [], "entities": [_entity(
+            out.append((t, "/scene/estimate", {"deletions": [], "entities": [_entity(
                 t, "estimate", spheres=[{"pose": {"position": _v3((m[0], m[1],
                                                                     run.target[k, 2])),
                                                   "orientation": quaternion(np.asarray(
@@ -355,24 +371,29 @@ def run_messages(run: Run) -> list[tuple[float, str, Any]]:
 
 
 def write_mcap(run: Run, path: Path) -> Path:
-    """Write ``run`` to ``path`` as MCAP (needs the ``mcap`` package: the ``mcap`` extra)."""
+    """Write ``run`` to ``path`` as MCAP (needs the ``mcap`` package: the ``mcap`` extra),
+    atomically: a complete file or none."""
     from mcap.writer import CompressionType, Writer
 
-    with open(path, "wb") as fh:
-        w = Writer(fh, compression=CompressionType.ZSTD)
-        w.start(profile="", library="boresight")
-        schema_ids = {name: w.register_schema(name=name, encoding="jsonschema",
-                                              data=json.dumps(s).encode())
-                      for name, s in SCHEMAS.items()}
-        chan = {topic: w.register_channel(topic=topic, message_encoding="json",
-                                          schema_id=schema_ids[name])
-                for topic, name in CHANNELS.items()}
-        seq = 0
-        for t, topic, msg in run_messages(run):
-            ns = int(round(t * 1e9))
-            w.add_message(channel_id=chan[topic], log_time=ns, publish_time=ns, sequence=seq,
-                          data=json.dumps(msg, separators=(",", ":"),
-                                          allow_nan=False).encode())
-            seq += 1
-        w.finish()
-    return Path(path)
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            w = Writer(fh, compression=CompressionType.ZSTD)
+            w.start(profile="", library="boresight")
+            schema_ids = {name: w.register_schema(name=name, encoding="jsonschema",
+                                                  data=json.dumps(s).encode())
+                          for name, s in SCHEMAS.items()}
+            chan = {topic: w.register_channel(topic=topic, message_encoding="json",
+                                              schema_id=schema_ids[name])
+                    for topic, name in CHANNELS.items()}
+            for seq, (t, topic, msg) in enumerate(run_messages(run)):
+                ns = int(round(t * 1e9))
+                w.add_message(channel_id=chan[topic], log_time=ns, publish_time=ns,
+                              sequence=seq, data=json.dumps(msg, separators=(",", ":"),
+                                                            allow_nan=False).encode())
+            w.finish()
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path

@@ -8,7 +8,6 @@ libraries in a content-addressed, per-machine cache (:mod:`boresight._native`).
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -79,7 +78,7 @@ def compile_functions(funcs: list[ca.Function], flags: str,
             on_build("MPC solver compiled")
         first = len(funcs) - native_calls
         return [ca.external(f.name(), str(so)) if i < first else NativeFunction(f.name(), so)
-                for i, (f, so) in enumerate(zip(funcs, libs))], now, None
+                for i, (f, so) in enumerate(zip(funcs, libs, strict=True))], now, None
     except Exception as exc:  # noqa: BLE001 - fall back to the CasADi virtual machine
         msg = " ".join(str(exc).split()) or type(exc).__name__
         if isinstance(exc, FileNotFoundError):
