@@ -33,14 +33,17 @@ def test_quaternion_is_the_rotation(angles):
     np.testing.assert_allclose(_matrix(q), R, atol=1e-12)
 
 
+#: the fields that may be null (undefined: no detection's pixel, no horizon yet, ...)
+NULLABLE = {"horizon_s", "ground_distance_m", "u_px", "v_px", "nis"}
+
+
 def _check(value, schema, where):
     """The message follows the schema boresight declares (types of every declared field)."""
     kind = schema.get("type")
     if value is None:
-        assert kind == ["number", "null"], f"{where}: null where the schema says {kind}"
+        assert kind == "number", f"{where}: null"     # undefined numbers only
+        assert where.rsplit(".", 1)[-1] in NULLABLE, f"{where}: null"
         return
-    if isinstance(kind, list):                        # a nullable number that has a value
-        kind = "number"
     if kind == "object":
         assert isinstance(value, dict), where
         assert set(value) <= set(schema["properties"]), f"{where}: {set(value)}"
