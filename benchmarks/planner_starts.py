@@ -40,10 +40,14 @@ def one(args: tuple[str, str, list[str]]) -> dict:
     from boresight.pipeline import run_scenario
 
     name, start, overrides = args
-    m = run_scenario(name, ["estimator.kind=truth", *overrides, *STARTS[start]]).metrics
+    res = run_scenario(name, ["estimator.kind=truth", *overrides, *STARTS[start]])
+    m, replans = res.metrics, res.run.replans
+    # a solve the wall-clock deadline stopped flies differently from an idle machine's: count
+    # them, so a figure measured on a loaded machine can be told apart
+    hits = int(sum(r.get("info_deadline_hit", 0.0) > 0 for r in replans))
     return {"scenario": name, "start": start, "fraction_in_view": m["fraction_in_view"],
-            "failures": m["replan"]["failures"], "median_ms": m["replan"]["median_ms"],
-            "p95_ms": m["replan"]["p95_ms"],
+            "failures": m["replan"]["failures"], "deadline_hits": hits,
+            "median_ms": m["replan"]["median_ms"], "p95_ms": m["replan"]["p95_ms"],
             "largest_excess": {k: v for k, v in m["envelope_violations"].items() if v > 0}}
 
 
@@ -64,10 +68,11 @@ def main(argv: list[str] | None = None) -> int:
         rs = [r for r in results if r["scenario"] == s]
         iv = [r["fraction_in_view"] for r in rs]
         summary[s] = {"mean": statistics.mean(iv), "min": min(iv), "max": max(iv),
-                      "failures": sum(r["failures"] for r in rs)}
+                      "failures": sum(r["failures"] for r in rs),
+                      "deadline_hits": sum(r["deadline_hits"] for r in rs)}
         print(f"{s:22s} {' '.join(a.overrides) or '(defaults)'}: in view mean "
               f"{summary[s]['mean']:.3f} [{', '.join(f'{v:.3f}' for v in iv)}] failures "
-              f"{summary[s]['failures']}")
+              f"{summary[s]['failures']} deadline hits {summary[s]['deadline_hits']}")
     write_json_atomic(a.out, {"benchmark": "planner_starts", "boresight_version": __version__,
                               "overrides": a.overrides, "starts": STARTS, "summary": summary,
                               "results": results})
