@@ -88,9 +88,7 @@ def _obj(props: dict[str, Any], title: str | None = None) -> dict[str, Any]:
 
 _NUM, _INT, _STR, _BOOL = ({"type": "number"}, {"type": "integer"}, {"type": "string"},
                            {"type": "boolean"})
-# a value that can be undefined (no detection) is written as null under a plain "number" (a
-# list of types, the strict JSON-schema spelling, makes some viewers drop the whole channel)
-_NUM_OR_NULL = _NUM
+_NUM_OR_NULL = _NUM  # may be null (undefined); a list of types makes viewers drop the channel
 _TIME = _obj({"sec": _INT, "nsec": _INT}, "time")
 _VEC3 = _obj({"x": _NUM, "y": _NUM, "z": _NUM}, "foxglove.Vector3")
 _PT2 = _obj({"x": _NUM, "y": _NUM}, "foxglove.Point2")
