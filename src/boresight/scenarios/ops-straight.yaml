@@ -17,10 +17,10 @@ planner:
   kind: mpc
   replan_period_s: 1.0
   baseline: {airspeed_mps: 16}
-  # Under the ceiling: a fixed 20-s horizon of 24 nodes, the first 8 half as long (0.5 s, where
+  # Under the ceiling: a fixed 16-s horizon of 20 nodes, the first 8 half as long (0.5 s, where
   # the turn-back is flown), the rest as long as the replan period (the receding shift is exact).
   # Eq. 27 shortens the horizon near the target, and every regrowth leaves the shifted plan
   # holding its last forces open loop (README, "Operating conditions").
-  horizon: {kind: fixed, fixed_s: 20}
-  mpc: {nodes: 24, fine_nodes: 8}
+  horizon: {kind: fixed, fixed_s: 16}
+  mpc: {nodes: 20, fine_nodes: 8}
 objective: {method: 2}
