@@ -28,9 +28,11 @@ def start(study, out):
 
 
 def finished(out):
+    """The recorded cases (a case folder still being written is a hidden temporary one, whose
+    ``result.json`` comes last and which an interrupted sweep removes: not counted)."""
     root = out / "cases"
-    return {p.parent.name: p.stat().st_mtime_ns for p in root.glob("*/result.json")} \
-        if root.exists() else {}
+    return {p.parent.name: p.stat().st_mtime_ns for p in root.glob("*/result.json")
+            if not p.parent.name.startswith(".")} if root.exists() else {}
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["sigint", "sigkill"])
