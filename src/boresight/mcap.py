@@ -88,7 +88,6 @@ def _obj(props: dict[str, Any], title: str | None = None) -> dict[str, Any]:
 
 _NUM, _INT, _STR, _BOOL = ({"type": "number"}, {"type": "integer"}, {"type": "string"},
                            {"type": "boolean"})
-_NUM_OR_NULL = _NUM  # may be null (undefined); a list of types makes viewers drop the channel
 _TIME = _obj({"sec": _INT, "nsec": _INT}, "time")
 _VEC3 = _obj({"x": _NUM, "y": _NUM, "z": _NUM}, "foxglove.Vector3")
 _PT2 = _obj({"x": _NUM, "y": _NUM}, "foxglove.Point2")
@@ -131,18 +130,17 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                                       "format": _STR}),
     "foxglove.ImageAnnotations": _obj({"circles": _ARR(_CIRCLE_ANN),
                                        "points": _ARR(_POINTS_ANN), "texts": _ARR(_TEXT_ANN)}),
+    # an undefined value (no detection's pixel, no horizon yet) is null under a plain "number":
+    # a list of types makes some viewers drop the whole channel
     "boresight.State": _obj({k: _NUM for k in (
         "t_s", "xi_deg", "half_fov_deg", "in_view", "roll_deg", "pitch_deg", "yaw_deg",
-        "altitude_m", "airspeed_mps")} | {"horizon_s": _NUM_OR_NULL,
-                                           "ground_distance_m": _NUM_OR_NULL}),
-    "boresight.Frame": _obj({"t_s": _NUM, "kind": _STR, "accepted": _INT,
-                             "u_px": _NUM_OR_NULL, "v_px": _NUM_OR_NULL,
-                             "error_north_m": _NUM, "error_east_m": _NUM,
-                             "sigma2_north_m": _NUM, "sigma2_east_m": _NUM,
-                             "nis": _NUM_OR_NULL}),
+        "altitude_m", "airspeed_mps", "horizon_s", "ground_distance_m")}),
+    "boresight.Frame": _obj({"t_s": _NUM, "kind": _STR, "accepted": _INT, "u_px": _NUM,
+                             "v_px": _NUM, "error_north_m": _NUM, "error_east_m": _NUM,
+                             "sigma2_north_m": _NUM, "sigma2_east_m": _NUM, "nis": _NUM}),
     "boresight.Replan": _obj({"t_s": _NUM, "time_ms": _NUM, "iterations": _NUM,
                               "status": _STR, "success": _BOOL, "fallback": _BOOL,
-                              "horizon_s": _NUM_OR_NULL}),
+                              "horizon_s": _NUM}),
 }
 #: channel -> schema name
 CHANNELS = {
