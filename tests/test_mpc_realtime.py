@@ -24,6 +24,7 @@ from boresight.planning.mpc import (
     TranscriptionSettings,
 )
 from boresight.planning.mpc.layout import NG, NK, NODE_INDEX
+from boresight.planning.mpc.recapture import node_targets
 from boresight.sim.closed_loop import Setup, initial_state, simulate
 from boresight.target import Straight
 from boresight.target.model import predict_constant_velocity
@@ -136,32 +137,55 @@ class TurningPredictor:
         return Forecast(ts, pos, np.full(9, 1.0 / 9.0), means, covs)
 
 
-def test_the_plan_follows_the_filters_forecast_when_there_is_one():
+def test_the_plan_follows_the_filters_forecast_when_asked_and_its_mean_by_default():
     est = Estimate(t=0.0, mean=[0.0, 0.0, 6.0, 0.0], cov=np.diag([1.0, 1, 0.1, 0.01]),
                    accepted=True, t_measured=0.0, predictor=TurningPredictor())
     x0 = initial_state(north=-30.0, east=0.0, altitude=120.0, airspeed=18.0, heading=0.0)
     seen = []
 
-    def planner():
-        s = replace(small(nodes=10), recapture=RecaptureSettings(enabled=False))
+    def planner(path):
+        s = replace(small(nodes=10), recapture=RecaptureSettings(enabled=False, path=path))
         p = MPCPlanner(PARAMS, Envelope(), CAM, s, FixedHorizon(20.0))
         build = p.tr.parameters
         p.tr.parameters = lambda *a, **kw: seen.append(build(*a, **kw)) or seen[-1]
         return p
 
-    on = planner().plan(0.0, x0, est.to_target_state(), estimate=est)
-    pk = seen[-1][NG:].reshape(10, NK)
+    def node_path():
+        return seen[-1][NG:].reshape(10, NK)[:, [NODE_INDEX["tg_n"], NODE_INDEX["tg_e"]]]
+
     t_s = 2.0 * np.arange(10)                   # node starts of a 20-s horizon of 10 nodes
-    fc = est.forecast(t_s)
-    np.testing.assert_allclose(pk[:, [NODE_INDEX["tg_n"], NODE_INDEX["tg_e"]]],
-                               fc.means[:, :2], atol=1e-9)
+    cv = np.asarray(predict_constant_velocity(np.asarray(est.mean), t_s))[:2].T
+    on = planner("forecast").plan(0.0, x0, est.to_target_state(), estimate=est)
+    np.testing.assert_allclose(node_path(), est.forecast(t_s).means[:, :2], atol=1e-9)
+    # by default the manoeuvring filter's mean is planned at constant velocity, as the UKF's
+    planner("constant-velocity").plan(0.0, x0, est.to_target_state(), estimate=est)
+    np.testing.assert_allclose(node_path(), cv, atol=1e-9)
     # a filter on the paper's constant-velocity model (the UKF's predictor): the §V prediction
     plain = Estimate(t=0.0, mean=est.mean, cov=est.cov, accepted=True, t_measured=0.0,
                      predictor=UnscentedForecaster(ProcessModel()))
-    off = planner().plan(0.0, x0, plain.to_target_state(), estimate=plain)
-    pk_cv = seen[-1][NG:].reshape(10, NK)
-    cv = np.asarray(predict_constant_velocity(np.asarray(est.mean), t_s))[:2].T
-    np.testing.assert_allclose(pk_cv[:, [NODE_INDEX["tg_n"], NODE_INDEX["tg_e"]]], cv,
-                               atol=1e-9)
+    off = planner("forecast").plan(0.0, x0, plain.to_target_state(), estimate=plain)
+    np.testing.assert_allclose(node_path(), cv, atol=1e-9)
     # the plan against the turn ends east of the plan against a straight target
     assert on.predicted_states[-1, 1] > off.predicted_states[-1, 1] + 20.0
+
+
+@pytest.mark.parametrize("path", ["constant-velocity", "forecast"])
+def test_a_lost_targets_sigma_points_come_from_the_forecast_whatever_the_path(path):
+    est = Estimate(t=0.0, mean=[0.0, 0.0, 6.0, 0.0], cov=np.diag([100.0, 100, 0.1, 0.01]),
+                   accepted=True, t_measured=-10.0, predictor=TurningPredictor())
+    s = RecaptureSettings(path=path)
+    bounds = 2.0 * np.arange(11)
+    nt = node_targets(5.0, bounds, est.to_target_state().predicted(5.0), est, s, True, 1.5,
+                      math.radians(60.0), 120.0)
+    fc = est.forecast(5.0 + bounds)
+    np.testing.assert_allclose(nt.sigma, fc.positions[:, 1:, :], atol=1e-12)
+    assert np.all(nt.rho == 1.0)
+    moving = path == "forecast"
+    np.testing.assert_allclose(nt.pos, fc.means[:-1, :2] if moving else np.asarray(
+        predict_constant_velocity(np.r_[est.mean[:2] + [30.0, 0.0], est.mean[2:]], bounds)
+    )[:2].T[:-1], atol=1e-9)
+
+
+def test_an_unknown_target_path_is_refused():
+    with pytest.raises(ValueError, match="path must be one of constant-velocity, forecast"):
+        RecaptureSettings(path="curved")

@@ -99,6 +99,12 @@ class MPCSpec(Spec):
                             "target is lost, maximise the expected visibility over the sigma "
                             "points of the predicted target distribution (paper §VI) instead "
                             "of the mean's.")
+    target_path: Literal["constant-velocity", "forecast"] = Field(
+        default(RecaptureSettings, "path"), description="With a manoeuvring filter's estimate "
+        "(the IMM): the mean path the reward tracks -- its mean at constant velocity, widened "
+        "by its speed and heading spread (as for the EKF and UKF), or its forecast's mixture "
+        "mean and spread node by node. A lost target's sigma points come from the forecast "
+        "either way.")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")
@@ -140,7 +146,8 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
         solver=rep(SolverSettings(), max_iter=spec.max_iter, max_cold_iter=spec.max_iter,
                    max_solve_time_s=spec.max_solve_time_s,
                    deadline_fraction=spec.deadline_fraction, jit=spec.jit),
-        recapture=rep(RecaptureSettings(), enabled=spec.recapture))
+        recapture=rep(RecaptureSettings(), enabled=spec.recapture,
+                      path=spec.target_path))
 
 
 def build_planner(spec: PlannerSpec, objective: ObjectiveSpec, params: AircraftParams,

@@ -2,16 +2,23 @@
 the per-node target path, the "target lost" rule, the sigma points of the predicted
 distribution and the widening of the reward with the prediction's spread.
 
-**Whose prediction.** The planner keeps no model of the target of its own. When the estimate's
-filter predicts manoeuvres (its predictor says ``manoeuvres``: the IMM), the path, the sigma
-points and the spread come from its forecast (``estimate.forecast(times) -> Forecast`` with
-``means (N, 4)``, ``covs (N, 4, 4)``, sigma-point ``positions (9, N, 2)`` and ``weights (9,)``,
-its mode mixture included). Otherwise (the truth, the paper's constant-velocity EKF and UKF, an
-estimate built by hand) the mean path is the paper's §V prediction
-:func:`boresight.target.model.predict_constant_velocity` of the target state -- the function
-those filters' process model steps with -- the reward widens at the rate of the estimate's
-spread, and the sigma points are :func:`boresight.estimation.ukf.sigma_point_forecast` of the
-estimate under ``RecaptureSettings.process``.
+**Whose prediction.** The planner keeps no model of the target of its own. The mean path is
+the paper's §V prediction :func:`boresight.target.model.predict_constant_velocity` of the target
+state -- the function the EKF's and UKF's process model steps with -- and the reward widens at
+the rate of the estimate's speed and heading spread. When the estimate's filter predicts
+manoeuvres (its predictor says ``manoeuvres``: the IMM), the sigma points of a lost target come
+from its forecast (``estimate.forecast(times) -> Forecast`` with ``means (N, 4)``,
+``covs (N, 4, 4)``, sigma-point ``positions (9, N, 2)`` and ``weights (9,)``, its mode mixture
+included), and with ``RecaptureSettings.path = "forecast"`` so do the mean path and the spread,
+node by node. Otherwise (the truth, the EKF and UKF, an estimate built by hand) the sigma points
+are :func:`boresight.estimation.ukf.sigma_point_forecast` of the estimate under
+``RecaptureSettings.process``.
+
+Why the constant-velocity path is the default for the IMM too: planned against the mixture's
+forecast mean, whose manoeuvre mode extrapolates the current turn, the aircraft kept a weaving
+target in view less (`paper-sine`, `typical` sensing, 8 seeds: 0.924 against 0.959 on the
+constant-velocity path of the same estimate), with more solver iterations per replan, while on a
+stop-and-go target the two were alike (0.943 and 0.949).
 
 The target counts as *lost* when recapture is on, the planner is given a filter's estimate, and
 either no measurement has been taken in for more than ``after_s`` seconds (the estimate's
@@ -58,8 +65,10 @@ def node_targets(t: float, bounds: np.ndarray, target: TargetState, estimate: Es
     predictor = getattr(estimate, "predictor", None) if estimate is not None else None
     lens = np.diff(bounds)
     fc = None
-    if getattr(predictor, "manoeuvres", False):
+    manoeuvres = bool(getattr(predictor, "manoeuvres", False))
+    if manoeuvres and (s.path == "forecast" or lost):
         fc = estimate.forecast(max(t, estimate.t) + bounds)
+    if manoeuvres and s.path == "forecast":
         path = np.asarray(fc.means, dtype=float)[:, :2]
     else:
         x = np.array([target.north, target.east, target.speed, target.heading])
@@ -73,7 +82,7 @@ def node_targets(t: float, bounds: np.ndarray, target: TargetState, estimate: Es
         else:
             sigma = np.asarray(fc.positions, dtype=float)[:, 1:, :]
             weights = np.asarray(fc.weights, dtype=float)
-    if fc is not None:                   # the forecast's own spread, node by node
+    if manoeuvres and s.path == "forecast":   # the forecast's own spread, node by node
         tr = np.array([float(P[0, 0] + P[1, 1]) for P in fc.covs])
         extra = k_tau * math.sin(fov / 2.0) * np.sqrt(np.maximum(tr - tr[0], 0.0)) \
             / max(height_m, 10.0)

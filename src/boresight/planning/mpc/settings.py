@@ -142,6 +142,10 @@ class RecedingSettings:
             raise ValueError(f"guesses must be 'always', 'lost' or 'never', got {self.guesses!r}")
 
 
+#: the mean paths a manoeuvring filter's estimate can be planned against
+TARGET_PATHS = ("constant-velocity", "forecast")
+
+
 @dataclass(frozen=True)
 class RecaptureSettings:
     """Sigma-point recapture while the target is lost (paper §VI).
@@ -157,6 +161,11 @@ class RecaptureSettings:
         within this time; beyond, the mean is tracked.
     process : target process model of the sigma-point forecast when the estimate carries no
         forecast of its filter's own.
+    path : the mean path the reward tracks when the estimate's filter forecasts manoeuvres
+        (the IMM): ``"constant-velocity"`` -- its mean predicted by the paper's model, the
+        reward widened by its speed and heading spread, as for the EKF and UKF -- or
+        ``"forecast"`` -- the forecast's mixture mean and spread node by node. Either way the
+        sigma points of a lost target come from the forecast.
     """
 
     enabled: bool = True
@@ -167,6 +176,11 @@ class RecaptureSettings:
     tau: float = 0.1
     horizon_s: float = math.inf
     process: ProcessModel = field(default_factory=ProcessModel)
+    path: str = "constant-velocity"
+
+    def __post_init__(self) -> None:
+        if self.path not in TARGET_PATHS:
+            raise ValueError(f"path must be one of {', '.join(TARGET_PATHS)}, got {self.path!r}")
 
 
 @dataclass(frozen=True)
