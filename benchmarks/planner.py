@@ -2,14 +2,17 @@
 baseline guidance, single thread. Writes one JSON file (default benchmarks/results/planner.json).
 
     python benchmarks/planner.py [--estimator truth|ukf|ekf|imm|scenario] [--scenarios a,b]
-                                 [--planners mpc,baseline] [--set key=value ...] [--out FILE]
+                                 [--planners mpc,baseline] [--set key=value ...] [--seeds N]
+                                 [--out FILE]
 
 ``--estimator scenario`` keeps each scenario's own estimator (the operational scenarios fly on
 a filter's estimate).
 
 Per scenario and planner: fraction_in_view, replan median/p95/max ms, failures (fallbacks),
 the largest envelope excess per limit, mean iterations, and any solver timing the planner
-reports (IPOPT's function-evaluation / linear-algebra split when available).
+reports (IPOPT's function-evaluation / linear-algebra split when available). With ``--seeds N``
+every case is flown with ``seed=0..N-1`` (the sensor's noise, the filter's cue, a seeded target)
+and the JSON adds each scenario's means over the seeds.
 """
 
 from __future__ import annotations
@@ -60,6 +63,19 @@ def one(name: str, planner: str, estimator: str, extra: list[str] | None = None)
     }
 
 
+def seed_means(rows: list[dict]) -> list[dict]:
+    """Per scenario and planner: the means over the seeds of in view and replan times."""
+    out = []
+    for key in dict.fromkeys((r["scenario"], r["planner"]) for r in rows):
+        rs = [r for r in rows if (r["scenario"], r["planner"]) == key]
+        out.append({"scenario": key[0], "planner": key[1], "seeds": len(rs),
+                    **{f"{k}_mean": float(np.mean([r[k] for r in rs]))
+                       for k in ("fraction_in_view", "median_ms", "p95_ms", "later_max_ms")},
+                    "fraction_in_view_min": float(min(r["fraction_in_view"] for r in rs)),
+                    "failures": int(sum(r["failures"] for r in rs))})
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenarios", default=",".join(DEFAULT))
@@ -68,14 +84,21 @@ def main() -> int:
     ap.add_argument("--planners", default="mpc,baseline")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a scenario override for every run (repeatable)")
+    ap.add_argument("--seeds", type=int, default=0, help="fly seeds 0..N-1 (default: the "
+                    "scenario's own seed)")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/planner.json"))
     a = ap.parse_args()
     rows = []
+    seeds = list(range(a.seeds)) if a.seeds > 0 else [None]
     for name in a.scenarios.split(","):
-        for planner in a.planners.split(","):
-            r = one(name, planner, a.estimator, a.set)
+        for planner, seed in ((p, k) for p in a.planners.split(",") for k in seeds):
+            extra = a.set if seed is None else [*a.set, f"seed={seed}"]
+            r = one(name, planner, a.estimator, extra)
+            if seed is not None:
+                r["seed"] = seed
             rows.append(r)
-            print(f"{name:22s} {planner:8s} in view {r['fraction_in_view']:.3f}  median "
+            tag = "" if seed is None else f"seed {seed} "
+            print(f"{name:22s} {planner:8s} {tag}in view {r['fraction_in_view']:.3f}  median "
                   f"{r['median_ms']:6.1f} ms  p95 {r['p95_ms']:6.1f} ms  max {r['max_ms']:6.1f}"
                   f"  later max {r['later_max_ms']:6.1f}  failures {r['failures']:3d}"
                   f"  deadline {r['deadline_hits']}  excess {r['largest_excess']}", flush=True)
@@ -83,7 +106,8 @@ def main() -> int:
         "benchmark": "planner", "boresight_version": __version__,
         "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
                     "processor": platform.processor(), "python": sys.version.split()[0]},
-        "single_thread": True, "estimator": a.estimator, "overrides": a.set, "results": rows})
+        "single_thread": True, "estimator": a.estimator, "overrides": a.set, "results": rows,
+        **({"means": seed_means(rows)} if a.seeds > 0 else {})})
     print(f"wrote {a.out}")
     return 0
 
