@@ -77,21 +77,32 @@ def folder_kind(folder: Path) -> str | None:
     return m.group(1) if m else ""
 
 
+@contextlib.contextmanager
+def atomic_file(path: Path) -> Iterator[Path]:
+    """A temporary file beside ``path`` (hidden, ``.tmp``) for the block to write; it becomes
+    ``path`` in one ``os.replace`` when the block ends, and is removed if the block raises:
+    ``path`` is the complete new file or what it was before. The parent folder is created; the
+    file gets the usual permissions (``0o666`` less the umask), not the temporary's private
+    ones."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def write_marker(folder: Path, kind: str) -> None:
     """Write the marker of ``kind`` into ``folder`` (atomically)."""
     if kind not in OUTPUT_KINDS:
         raise ValueError(f"unknown output folder kind {kind!r}")
-    folder = Path(folder)
-    fd, tmp = tempfile.mkstemp(prefix=f"{MARKER}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(f"boresight {kind}\n")
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private
-        os.replace(tmp, folder / MARKER)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_file(Path(folder) / MARKER) as tmp:
+        tmp.write_text(f"boresight {kind}\n", encoding="utf-8")
 
 
 def _unmarked_is_ours(folder: Path, kind: str, names: set[str]) -> bool:
@@ -193,18 +204,9 @@ def atomic_dir(final: Path, kind: str) -> Iterator[Path]:
 
 def write_json_atomic(path: Path, obj: Any) -> None:
     """Write JSON to ``path`` through a temporary file and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=2, allow_nan=False)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_file(path) as tmp, open(tmp, "w") as fh:
+        json.dump(obj, fh, indent=2, allow_nan=False)
+        fh.write("\n")
 
 
 def timeseries_columns(run: Run) -> list[tuple[str, np.ndarray]]:

@@ -38,7 +38,6 @@ from __future__ import annotations
 import base64
 import json
 import math
-import os
 import struct
 import zlib
 from pathlib import Path
@@ -48,6 +47,7 @@ import numpy as np
 
 import boresight.view as view
 from boresight.frames import R_bv, R_cg
+from boresight.io import atomic_file
 from boresight.report_data import sample_index
 from boresight.sensor import DETECTION_KINDS
 from boresight.sim.record import Run
@@ -374,24 +374,19 @@ def write_mcap(run: Run, path: Path) -> Path:
     from mcap.writer import CompressionType, Writer
 
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            w = Writer(fh, compression=CompressionType.ZSTD)
-            w.start(profile="", library="boresight")
-            schema_ids = {name: w.register_schema(name=name, encoding="jsonschema",
-                                                  data=json.dumps(s).encode())
-                          for name, s in SCHEMAS.items()}
-            chan = {topic: w.register_channel(topic=topic, message_encoding="json",
-                                              schema_id=schema_ids[name])
-                    for topic, name in CHANNELS.items()}
-            for seq, (t, topic, msg) in enumerate(run_messages(run)):
-                ns = int(round(t * 1e9))
-                w.add_message(channel_id=chan[topic], log_time=ns, publish_time=ns,
-                              sequence=seq, data=json.dumps(msg, separators=(",", ":"),
-                                                            allow_nan=False).encode())
-            w.finish()
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    with atomic_file(path) as tmp, open(tmp, "wb") as fh:
+        w = Writer(fh, compression=CompressionType.ZSTD)
+        w.start(profile="", library="boresight")
+        schema_ids = {name: w.register_schema(name=name, encoding="jsonschema",
+                                              data=json.dumps(s).encode())
+                      for name, s in SCHEMAS.items()}
+        chan = {topic: w.register_channel(topic=topic, message_encoding="json",
+                                          schema_id=schema_ids[name])
+                for topic, name in CHANNELS.items()}
+        for seq, (t, topic, msg) in enumerate(run_messages(run)):
+            ns = int(round(t * 1e9))
+            w.add_message(channel_id=chan[topic], log_time=ns, publish_time=ns,
+                          sequence=seq, data=json.dumps(msg, separators=(",", ":"),
+                                                        allow_nan=False).encode())
+        w.finish()
     return path

@@ -20,20 +20,18 @@ a user's folder is never filled with sweep files.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
 import math
 import os
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from boresight.io import atomic_dir, check_output_dir, folder_kind, write_marker
+from boresight.io import atomic_dir, atomic_file, check_output_dir, folder_kind, write_marker
 from boresight.studies.cases import Case
 
 __all__ = ["case_dir", "check_sweep_folder", "mark_sweep_folder", "write_case", "read_result",
@@ -169,17 +167,8 @@ def _cell(v: Any) -> Any:
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_file(path) as tmp, open(tmp, "w", newline="") as fh:
+        fh.write(text)
 
 
 def _csv_text(rows: list[dict[str, Any]]) -> str:
@@ -216,14 +205,7 @@ def write_summary(out: Path, rows: list[dict[str, Any]]) -> list[Path]:
         return written
     cols = _columns(rows)
     table = pa.table({c: _arrow_column([r.get(c) for r in rows]) for c in cols})
-    fd, tmp = tempfile.mkstemp(prefix=".summary.parquet.", suffix=".tmp", dir=out)
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, out / "summary.parquet")
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_file(out / "summary.parquet") as tmp:
+        pq.write_table(table, str(tmp))
     written.append(out / "summary.parquet")
     return written
