@@ -66,9 +66,10 @@ def node_targets(t: float, bounds: np.ndarray, target: TargetState, estimate: Es
     lens = np.diff(bounds)
     fc = None
     manoeuvres = bool(getattr(predictor, "manoeuvres", False))
-    if manoeuvres and (s.path == "forecast" or lost):
+    on_forecast = manoeuvres and s.path == "forecast"
+    if on_forecast or (manoeuvres and lost):
         fc = estimate.forecast(max(t, estimate.t) + bounds)
-    if manoeuvres and s.path == "forecast":
+    if on_forecast:
         path = np.asarray(fc.means, dtype=float)[:, :2]
     else:
         x = np.array([target.north, target.east, target.speed, target.heading])
@@ -82,7 +83,7 @@ def node_targets(t: float, bounds: np.ndarray, target: TargetState, estimate: Es
         else:
             sigma = np.asarray(fc.positions, dtype=float)[:, 1:, :]
             weights = np.asarray(fc.weights, dtype=float)
-    if manoeuvres and s.path == "forecast":   # the forecast's own spread, node by node
+    if on_forecast:                      # the forecast's own spread, node by node
         tr = np.array([float(P[0, 0] + P[1, 1]) for P in fc.covs])
         extra = k_tau * math.sin(fov / 2.0) * np.sqrt(np.maximum(tr - tr[0], 0.0)) \
             / max(height_m, 10.0)
