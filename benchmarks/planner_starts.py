@@ -3,7 +3,11 @@
 (default benchmarks/results/planner_starts.json) and prints one line per scenario.
 
     python benchmarks/planner_starts.py [--scenarios a,b] [--set key=value ...] [-j 2]
-        [--out FILE]
+        [--random-starts N] [--out FILE]
+
+``--random-starts N`` adds N seeded random start states per scenario (north -250..50 m, east
+-150..150 m, any heading; the same N states for every scenario and every run): one closed
+loop is chaotic enough that a change below ~0.01 in view needs more starts to be told apart.
 
 Solves are capped by iterations, so the in-view figures do not depend on the machine's load
 and runs may go in parallel (``-j``); the replan times do depend on it -- take them from
@@ -36,11 +40,24 @@ STARTS = {
 DEFAULT = ["paper-straight", "paper-sine"]
 
 
-def one(args: tuple[str, str, list[str]]) -> dict:
+def random_starts(n: int) -> dict[str, list[str]]:
+    """``n`` seeded random start states (their overrides), named ``random-0`` ..."""
+    import numpy as np
+
+    out = {}
+    for k in range(n):
+        rng = np.random.default_rng(1000 + k)
+        out[f"random-{k}"] = [f"initial.north_m={rng.uniform(-250, 50):.1f}",
+                              f"initial.east_m={rng.uniform(-150, 150):.1f}",
+                              f"initial.heading_deg={rng.uniform(-180, 180):.1f}"]
+    return out
+
+
+def one(args: tuple[str, str, list[str], dict[str, list[str]]]) -> dict:
     from boresight.pipeline import run_scenario
 
-    name, start, overrides = args
-    res = run_scenario(name, ["estimator.kind=truth", *overrides, *STARTS[start]])
+    name, start, overrides, starts = args
+    res = run_scenario(name, ["estimator.kind=truth", *overrides, *starts[start]])
     m, replans = res.metrics, res.run.replans
     # a solve the wall-clock deadline stopped flies differently from an idle machine's: count
     # them, so a figure measured on a loaded machine can be told apart
@@ -57,10 +74,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", dest="overrides", action="append", default=[],
                     help="scenario override key=value (repeatable)")
     ap.add_argument("-j", "--workers", type=int, default=2)
+    ap.add_argument("--random-starts", type=int, default=0, metavar="N",
+                    help="add N seeded random start states per scenario")
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "planner_starts.json")
     a = ap.parse_args(argv)
-    cases = [(s, st, a.overrides) for s in a.scenarios.split(",") for st in STARTS]
+    starts = {**STARTS, **random_starts(a.random_starts)}
+    cases = [(s, st, a.overrides, starts) for s in a.scenarios.split(",") for st in starts]
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as pool:
         results = list(pool.map(one, cases))
     summary = {}
@@ -74,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{summary[s]['mean']:.3f} [{', '.join(f'{v:.3f}' for v in iv)}] failures "
               f"{summary[s]['failures']} deadline hits {summary[s]['deadline_hits']}")
     write_json_atomic(a.out, {"benchmark": "planner_starts", "boresight_version": __version__,
-                              "overrides": a.overrides, "starts": STARTS, "summary": summary,
+                              "overrides": a.overrides, "starts": starts, "summary": summary,
                               "results": results})
     return 0
 

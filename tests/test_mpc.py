@@ -362,3 +362,20 @@ def test_envelope_rows_are_where_the_documentation_says():
     ubw = tr.ubw[:12] * X_SCALE
     assert ubw[9] == pytest.approx(env.p_max - ma)       # body rates: node-end bounds too
     assert ubw[2] == pytest.approx(-(env.altitude_min + tr.s.transcription.margin_altitude))
+
+
+def test_operational_scenarios_weigh_the_horizon_end_more():
+    # under the 120-m ceiling the built-ins aim the camera at the target at the horizon's end
+    # harder (and hold the aim point there less); the paper's scenarios keep the defaults --
+    # and what the scenario file says is what the NLP's parameter vector carries
+    from boresight.config import load_scenario
+    from boresight.sim.build import build_setup
+
+    x0 = initial_state(north=0.0, east=-150.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    for name, cos_w, off_w in (("ops-straight", 4.0, 0.3), ("ops-harbor", 4.0, 0.3),
+                               ("paper-sine", 0.5, 1.0)):
+        planner = build_setup(load_scenario(name)).planner
+        N = planner.tr.N
+        path = NodeTargets(np.zeros((N, 2)), np.zeros((N, 2)), 0.0, np.zeros(N), np.zeros(N))
+        p = planner.tr.parameters(x0, np.zeros(6), path, 1.0, 0.02, 0.001, planner.camera)
+        assert (p[INDEX["w_term_cos"]], p[INDEX["w_term_offset"]]) == (cos_w, off_w), name
