@@ -372,7 +372,7 @@ def test_operational_scenarios_weigh_the_horizon_end_more():
     from boresight.sim.build import build_setup
 
     x0 = initial_state(north=0.0, east=-150.0, altitude=120.0, airspeed=20.0, heading=0.0)
-    for name, cos_w, off_w in (("ops-straight", 4.0, 0.3), ("ops-harbor", 4.0, 0.3),
+    for name, cos_w, off_w in (("ops-straight", 4.0, 0.3), ("ops-grid", 4.0, 0.3),
                                ("paper-sine", 0.5, 1.0)):
         planner = build_setup(load_scenario(name)).planner
         N = planner.tr.N
