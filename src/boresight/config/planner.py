@@ -17,6 +17,7 @@ from boresight.planning.base import Planner
 from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.planning.horizon import DynamicHorizon, FixedHorizon, HorizonPolicy
 from boresight.planning.mpc.settings import (
+    TARGET_PATHS,
     MPCSettings,
     RecaptureSettings,
     RewardSettings,
@@ -99,7 +100,7 @@ class MPCSpec(Spec):
                             "target is lost, maximise the expected visibility over the sigma "
                             "points of the predicted target distribution (paper §VI) instead "
                             "of the mean's.")
-    target_path: Literal["constant-velocity", "forecast"] = Field(
+    target_path: Literal[TARGET_PATHS] = Field(
         default(RecaptureSettings, "path"), description="With a manoeuvring filter's estimate "
         "(the IMM): the mean path the reward tracks -- its mean at constant velocity, widened "
         "by its speed and heading spread (as for the EKF and UKF), or its forecast's mixture "
