@@ -379,3 +379,18 @@ def test_operational_scenarios_weigh_the_horizon_end_more():
         path = NodeTargets(np.zeros((N, 2)), np.zeros((N, 2)), 0.0, np.zeros(N), np.zeros(N))
         p = planner.tr.parameters(x0, np.zeros(6), path, 1.0, 0.02, 0.001, planner.camera)
         assert (p[INDEX["w_term_cos"]], p[INDEX["w_term_offset"]]) == (cos_w, off_w), name
+
+
+def test_planners_of_one_shape_share_what_is_compiled_in(parts):
+    """The second planner of a shape reuses the first's NLP functions (a sweep's next case
+    builds nothing); its own settings (bounds, weights) stay its own; another shape builds."""
+    params, env, cam = parts
+    a = _planner(parts)
+    low = Envelope(altitude_max=120.0)
+    b = MPCPlanner(params, low, cam, FAST, FixedHorizon(10.0))
+    assert b.tr.variants[0]["hess_l"] is a.tr.variants[0]["hess_l"]
+    assert b.tr.integrate is a.tr.integrate and not b.compiled_now
+    assert b.tr.lbw[2] != a.tr.lbw[2]            # the ceiling is the planner's own
+    c = _planner(parts, settings(nodes=8, max_solve_time_s=2.0))
+    assert c.tr.variants[0]["hess_l"] is not a.tr.variants[0]["hess_l"]
+    assert c.tr.nw == 8 * 18

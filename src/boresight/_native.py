@@ -22,10 +22,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-__all__ = ["cache_dir", "compile_library", "NativeFunction", "native", "EXACT_FLAGS"]
+__all__ = ["cache_dir", "compiler", "compile_library", "NativeFunction", "native", "EXACT_FLAGS"]
 
 #: compiler flags that keep the virtual machine's arithmetic exactly
 EXACT_FLAGS = "-O2 -ffp-contract=off"
+
+
+def compiler() -> str:
+    """The C compiler (``BORESIGHT_CC``, default gcc)."""
+    return os.environ.get("BORESIGHT_CC", "gcc")
 
 
 def cache_dir() -> Path:
@@ -65,7 +70,7 @@ def compile_library(funcs: list[ca.Function], flags: str,
                 tmp = so.with_suffix(f".{os.getpid()}.tmp")
                 written += [c_path, tmp]
                 c_path.write_text(code)
-                jobs.append((subprocess.Popen([os.environ.get("BORESIGHT_CC", "gcc"),
+                jobs.append((subprocess.Popen([compiler(),
                                                *flags.split(), "-fPIC", "-shared", str(c_path),
                                                "-o", str(tmp), "-lm"],
                                               stdout=subprocess.DEVNULL,

@@ -2,20 +2,41 @@
 
 ``scatter`` sums per-node derivative blocks (the output of a mapped node function) into one
 sparse NLP matrix; ``compile_functions`` turns CasADi functions into gcc-compiled shared
-libraries in a content-addressed, per-machine cache (:mod:`boresight._native`).
+libraries in a content-addressed, per-machine cache (:mod:`boresight._native`);
+``built_once`` keeps what was built in this process, so the next planner of the same shape
+(the next case of a sweep, the next run of a benchmark) skips building and hashing it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
 
-from boresight._native import NativeFunction, cache_dir, compile_library
+from boresight._native import NativeFunction, cache_dir, compile_library, compiler
 
-__all__ = ["scatter", "cache_dir", "compile_functions"]
+__all__ = ["scatter", "cache_dir", "compile_functions", "built_once", "compiler_key"]
+
+T = TypeVar("T")
+_BUILT: OrderedDict[Hashable, Any] = OrderedDict()
+_BUILT_SIZE = 4   # NLP shapes kept per process (each holds its compiled functions)
+
+
+def built_once(key: Hashable, make: Callable[[], T]) -> tuple[T, bool]:
+    """``make()`` the first time ``key`` is seen in this process, the same object after
+    (the least recently used of more than a few shapes is dropped). Returns ``(value,
+    made_now)``. The value is shared: it must not hold per-planner state."""
+    if key in _BUILT:
+        _BUILT.move_to_end(key)
+        return _BUILT[key], False
+    value = make()
+    _BUILT[key] = value
+    while len(_BUILT) > _BUILT_SIZE:
+        _BUILT.popitem(last=False)
+    return value, True
 
 
 def scatter(blocks: Any, gidx: np.ndarray, row_block: int | None, nrow: int, ncol: int,
@@ -55,6 +76,12 @@ def scatter(blocks: Any, gidx: np.ndarray, row_block: int | None, nrow: int, nco
     A = ca.DM(ca.Sparsity.triplet(len(uniq), sp.nnz(), dest.tolist(), src.tolist()), 1.0)
     nz = ca.sparsity_cast(blocks, ca.Sparsity.dense(sp.nnz(), 1))
     return ca.sparsity_cast(ca.mtimes(A, nz), sp_out)
+
+
+def compiler_key() -> tuple[str, str]:
+    """The compiler and library cache in force (part of a :func:`built_once` key: a build
+    without a compiler is not reused once one is given)."""
+    return compiler(), str(cache_dir())
 
 
 def compile_functions(funcs: list[ca.Function], flags: str,

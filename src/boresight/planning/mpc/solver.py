@@ -82,17 +82,22 @@ class Watch(ca.Callback):
              "lam_p": self.npar, "p": self.npar}[ca.nlpsol_out(i)]
         return ca.Sparsity.dense(n, 1)
 
-    def eval(self, arg: list[Any]) -> list[int]:
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
+        """One iteration (raw buffers, no copies but of a kept iterate)."""
         if self.delay_s > 0.0:
             time.sleep(self.delay_s)
-        f = float(arg[1])
+        f = float(np.frombuffer(arg[1])[0])
         if np.isfinite(f) and f < self.best_f:   # the defects only of a better iterate
-            g = np.asarray(arg[2]).reshape(self.N, self.block)
+            g = np.frombuffer(arg[2]).reshape(self.N, self.block)
             if float(np.max(np.abs(g[:, :12]))) < self.accept:
                 self.best_f = f
-                self.best = tuple(np.asarray(arg[k]).ravel().copy() for k in (0, 3, 4))
+                self.best = tuple(np.frombuffer(arg[k]).copy() for k in (0, 3, 4))
         self.hit = time.perf_counter() > self.deadline
-        return [1 if self.hit else 0]
+        np.frombuffer(res[0])[0] = 1.0 if self.hit else 0.0
+        return 0
 
 
 class Solvers:

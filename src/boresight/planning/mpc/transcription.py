@@ -50,7 +50,7 @@ from boresight.objectives import (
     stage_terms,
     visibility_smooth,
 )
-from boresight.planning.mpc.codegen import compile_functions, scatter
+from boresight.planning.mpc.codegen import built_once, compile_functions, compiler_key, scatter
 from boresight.planning.mpc.layout import (
     INDEX,
     NG,
@@ -89,6 +89,22 @@ class Transcription:
         self.nw = 18 * N
         self.np = NG + NK * N
         self.g_block = 12 + _N_INTERIOR * (M - 1) + _N_END
+        key = (params, N, M, ts.node_growth, ts.fine_nodes, ts.fine_split, compiler_key(),
+               settings.recapture.enabled, settings.solver.jit, settings.solver.jit_flags)
+        built, made = built_once(key, lambda: self._functions(on_build))
+        self.integrate, self.step, self.variants, compiled, self.codegen_error = built
+        self.compiled_now = made and compiled
+        (lbi, ubi), (lbe, ube) = self._path_bounds(True), self._path_bounds(False)
+        self.lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
+        self.ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
+        lbz, ubz = self._state_bounds()
+        self.lbw = np.tile(np.concatenate([lbz, self.u_bounds(-1) / self.u_scale]), N)
+        self.ubw = np.tile(np.concatenate([ubz, self.u_bounds(+1) / self.u_scale]), N)
+
+    def _functions(self, on_build: Callable[[str], None] | None) -> tuple[Any, ...]:
+        """What is compiled in (shared by every planner of this shape, :func:`built_once`):
+        the node integrator and step, the NLP variants, whether gcc ran and why not."""
+        N, M, params, settings = self.N, self.M, self.params, self.s
         xi, ui, hi, wi = ca.SX.sym("x", 12), ca.SX.sym("u", 6), ca.SX.sym("h"), ca.SX.sym("w", 3)
         xsub, xc = [], xi
         for _ in range(M):
@@ -99,21 +115,14 @@ class Transcription:
         node_fns = [self._node_derivatives(False)]
         if settings.recapture.enabled:
             node_fns.append(self._node_derivatives(True))
-        self.compiled_now, self.codegen_error = False, None
+        compiled_now, error = False, None
         if settings.solver.jit:
-            flat, self.compiled_now, self.codegen_error = compile_functions(
+            flat, compiled_now, error = compile_functions(
                 [f for fs in node_fns for f in fs] + [Fint, Fstep], settings.solver.jit_flags,
                 on_build, native_calls=2)
             node_fns = [flat[4 * i:4 * i + 4] for i in range(len(node_fns))]
             Fint, Fstep = flat[-2:]
-        self.integrate, self.step = Fint, Fstep
-        (lbi, ubi), (lbe, ube) = self._path_bounds(True), self._path_bounds(False)
-        self.lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
-        self.ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
-        lbz, ubz = self._state_bounds()
-        self.lbw = np.tile(np.concatenate([lbz, self.u_bounds(-1) / self.u_scale]), N)
-        self.ubw = np.tile(np.concatenate([ubz, self.u_bounds(+1) / self.u_scale]), N)
-        self.variants = [self._assemble(*fs) for fs in node_fns]
+        return Fint, Fstep, [self._assemble(*fs) for fs in node_fns], compiled_now, error
 
     # --- the envelope --------------------------------------------------------------------
     @staticmethod
