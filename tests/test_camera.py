@@ -164,3 +164,37 @@ def test_projection_inverts_to_line_of_sight():
         los = tgt - p_u
         np.testing.assert_allclose(ray / np.linalg.norm(ray), los / np.linalg.norm(los),
                                    atol=1e-9)
+
+
+def test_numeric_projection_has_the_bits_of_the_component_formula():
+    """The numpy path of project_to_pixels rotates three components at once; it must give the
+    exact bits of the component-by-component formula (eqs. 7-9 written out), over every batch
+    shape the filters use."""
+    from boresight.camera import project_to_pixels
+    from boresight.frames import R_bv, R_cg, R_gb
+
+    def reference(p, att, tg, el, az, f, cx, cy):
+        R_b, R_g, R_c = R_bv(*att), R_gb(el, az), R_cg()
+        d = [tg[i] - p[i] for i in range(3)]
+        d_b = [R_b[0, j] * d[0] + R_b[1, j] * d[1] + R_b[2, j] * d[2] for j in range(3)]
+        d_g = [R_g[0, j] * d_b[0] + R_g[1, j] * d_b[1] + R_g[2, j] * d_b[2] for j in range(3)]
+        xc, yc, zc = (float(R_c[0, j]) * d_g[0] + float(R_c[1, j]) * d_g[1]
+                      + float(R_c[2, j]) * d_g[2] for j in range(3))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uv = np.stack(np.broadcast_arrays(cx + f * xc / zc, cy + f * yc / zc))
+        return np.where(zc <= 1e-9, np.nan, uv)
+
+    rng = np.random.default_rng(5)
+    for k in range(400):
+        el, az = rng.uniform(0.0, math.pi), rng.uniform(-math.pi, math.pi) * (k % 2)
+        p = np.r_[rng.normal(0.0, 100.0, 2), -150.0]
+        att = rng.normal(0.0, 0.5, 3 if k % 4 < 2 else (3, 9))
+        tg = rng.normal(0.0, 100.0, 3 if k % 4 in (0, 3) else (3, 9))
+        if k % 4 >= 2:
+            p = p[:, None] + rng.normal(0.0, 1.0, (3, 9))
+        got = project_to_pixels(p, list(att), tg, Mount(el, az), 800.0, 320.0, 240.0)
+        want = reference(p, list(att), tg, el, az, 800.0, 320.0, 240.0)
+        if got is None:
+            assert np.all(np.isnan(want))
+        else:
+            assert np.array_equal(np.asarray(got), want.reshape(np.shape(got)), equal_nan=True)

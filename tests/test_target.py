@@ -76,6 +76,17 @@ def test_wrap_angle_edges_and_arrays() -> None:
     np.testing.assert_allclose(out, [0.0, 0.1, np.pi - 0.1], atol=1e-12)
 
 
+def test_wrap_angle_of_a_scalar_has_the_bits_of_the_array_path() -> None:
+    """Scalars take a faster path; it must give exactly what the array path gives (the filters'
+    results, and so every run, do not change with it)."""
+    rng = np.random.default_rng(3)
+    xs = np.concatenate([rng.normal(0.0, 10.0, 20000), rng.uniform(-1e-15, 1e-15, 2000),
+                         [np.pi, -np.pi, 3 * np.pi, -3 * np.pi, 0.0, -0.0, 2 * np.pi, 1e300]])
+    arrays = wrap_angle(xs)
+    for scalars in ([wrap_angle(float(x)) for x in xs], [wrap_angle(np.array(x)) for x in xs]):
+        assert np.array_equal(np.array(scalars).view(np.int64), arrays.view(np.int64))
+
+
 def test_target_derivative_numeric_values_and_batch() -> None:
     x = np.array([1.0, 2.0, 10.0, np.pi / 2])
     np.testing.assert_allclose(target_derivative(x, [0.5, -0.1]), [0.0, 10.0, 0.5, -0.1],

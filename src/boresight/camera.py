@@ -13,6 +13,7 @@ parameters) evaluate the very same code: eq. 14 is :func:`optical_axis_ned`, eq.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -259,9 +260,9 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     """
     symbolic = is_symbolic(p_uav_ned, p_target_ned, *[attitude[i] for i in range(3)])
     if not symbolic:
-        p_uav_ned = np.asarray(p_uav_ned, dtype=float)
-        p_target_ned = np.asarray(p_target_ned, dtype=float)
-        attitude = [np.asarray(attitude[i], dtype=float) for i in range(3)]
+        return _project_numeric(np.asarray(p_uav_ned, dtype=float),
+                                [np.asarray(attitude[i], dtype=float) for i in range(3)],
+                                np.asarray(p_target_ned, dtype=float), mount, focal_px, cx, cy)
     R_b = R_bv(attitude[0], attitude[1], attitude[2])
     R_g = mount.R_gb()
     d = [p_target_ned[i] - p_uav_ned[i] for i in range(3)]
@@ -271,8 +272,16 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     R_c = R_cg()  # eq. 9, a constant permutation: camera (x, y, z) = gimbal (y, z, x)
     x_c, y_c, z_c = (float(R_c[0, j]) * d_g[0] + float(R_c[1, j]) * d_g[1]
                      + float(R_c[2, j]) * d_g[2] for j in range(3))
-    if symbolic:
-        return vector(cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c)
+    return vector(cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c)
+
+
+def _project_numeric(p_uav: np.ndarray, attitude: list[np.ndarray], p_target: np.ndarray,
+                     mount: Mount, focal_px: float, cx: float, cy: float) -> Any:
+    """:func:`project_to_pixels` on numpy input: the same products and sums in the same
+    order (the same bits), the three components of each rotation at once."""
+    d = [p_target[i] - p_uav[i] for i in range(3)]
+    d_b = _rotate_t(R_bv(attitude[0], attitude[1], attitude[2]), d)
+    x_c, y_c, z_c = _rotate_t(_R_CG, _rotate_t(_mount_matrix(mount), d_b))
     behind = z_c <= 1e-9
     if np.ndim(behind) == 0:
         if behind:
@@ -281,6 +290,34 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     with np.errstate(divide="ignore", invalid="ignore"):
         uv = np.stack([cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c])
     return np.where(behind, np.nan, uv)
+
+
+def _rotate_t(R: np.ndarray, v: list[Any]) -> list[Any]:
+    """``R^T v`` as ``sum_i R[i, j] v_i`` for all ``j`` at once; ``R`` is ``(3, 3, *batch)``,
+    each ``v_i`` of any shape that broadcasts with the batch."""
+    batch = R.shape[2:]
+    nd = max(max(np.ndim(c) for c in v), len(batch))
+    Rs = [R[i].reshape((3,) + (1,) * (nd - len(batch)) + batch) for i in range(3)]
+    out = Rs[0] * v[0] + Rs[1] * v[1] + Rs[2] * v[2]
+    return [out[j] for j in range(3)]
+
+
+_R_CG = np.asarray(R_cg(), dtype=float)
+
+
+def _mount_matrix(mount: Mount) -> np.ndarray:
+    """eq. 8 of a numeric mount, computed once per mount."""
+    try:
+        return _mount_cached(float(mount.elevation), float(mount.azimuth))
+    except TypeError:  # pragma: no cover - a numpy array of angles
+        return np.asarray(mount.R_gb(), dtype=float)
+
+
+@functools.lru_cache(maxsize=64)
+def _mount_cached(elevation: float, azimuth: float) -> np.ndarray:
+    R = np.asarray(R_gb(elevation, azimuth), dtype=float)
+    R.flags.writeable = False
+    return R
 
 
 @dataclass(frozen=True)

@@ -59,11 +59,21 @@ class MerweSigmaPoints:
         """Sigma points, shape ``(2n + 1, n)``."""
         x = np.asarray(mean, dtype=float)
         P = np.asarray(cov, dtype=float)
-        try:
-            U = scipy.linalg.cholesky((self.n + self.lam) * P)
-        except np.linalg.LinAlgError:
-            U = scipy.linalg.cholesky((self.n + self.lam) * make_pd(P, floor=1e-9))
+        U, info = _potrf((self.n + self.lam) * P)
+        if info != 0:
+            U, info = _potrf((self.n + self.lam) * make_pd(P, floor=1e-9))
+            if info != 0:
+                raise np.linalg.LinAlgError("the covariance is not positive definite")
         return np.vstack([x, x + U, x - U])
+
+
+def _potrf(A: FloatArray) -> tuple[FloatArray, int]:
+    """Upper Cholesky factor (LAPACK ``dpotrf``, what ``scipy.linalg.cholesky`` calls, without
+    its per-call checks: the sigma points are drawn thousands of times per run) and LAPACK's
+    ``info`` (0: done; a NaN covariance is refused like scipy does)."""
+    if not np.all(np.isfinite(A)):
+        raise ValueError("the covariance contains infs or NaNs")
+    return scipy.linalg.lapack.dpotrf(A, lower=0, clean=1, overwrite_a=0)
 
 
 def unscented_transform(sigmas: FloatArray, Wm: FloatArray, Wc: FloatArray,

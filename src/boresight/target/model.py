@@ -8,6 +8,8 @@ turn rate [rad/s]).
 
 from __future__ import annotations
 
+import math
+
 from typing import Any
 
 import numpy as np
@@ -75,6 +77,10 @@ def wrap_angle(a: Any) -> Any:
     float or numpy.ndarray
         The equivalent angle(s) in ``(-pi, pi]``; a Python float for scalar input.
     """
+    if isinstance(a, float) or (isinstance(a, np.ndarray) and a.ndim == 0):
+        # a scalar: Python's float % is numpy's mod (the same bits), without the arrays
+        w = math.pi - (math.pi - float(a)) % (2.0 * math.pi)
+        return w + 2.0 * math.pi if w <= -math.pi else w
     arr = np.asarray(a, dtype=float)
     out = np.pi - np.mod(np.pi - arr, 2.0 * np.pi)
     # np.mod can round up to exactly 2*pi for tiny negative arguments
