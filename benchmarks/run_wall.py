@@ -1,5 +1,7 @@
 """Wall time of one run and where it goes: plant, sensing, filter, planner, the rest of the
-loop, and writing the run folder. Writes one JSON (default benchmarks/results/run_wall.json).
+loop, and writing the run folder; and where the planner's IPOPT solves spent theirs (function
+evaluations, the iteration watch, linear algebra and the rest). Writes one JSON (default
+benchmarks/results/run_wall.json).
 
     python benchmarks/run_wall.py [--scenarios paper-sine,paper-straight] [--repeat 3]
                                   [--figures] [--out FILE]
@@ -71,8 +73,13 @@ def one(name: str, figures: bool) -> dict:
     write_s = time.perf_counter() - t0
     out = {k: v.total for k, v in parts.items()}
     out["loop"] = sim_s - sum(out.values())
+    ipopt = {k[len("info_"):-len("_ms")]: 1e-3 * float(np.nansum([r.get(k, 0.0)
+                                                                 for r in run.replans]))
+             for k in ("info_ipopt_total_ms", "info_ipopt_eval_ms", "info_ipopt_watch_ms",
+                       "info_ipopt_linalg_other_ms")}
     return {"scenario": name, "fraction_in_view": metrics["fraction_in_view"],
-            "build_s": build_s, "simulate_s": sim_s, "write_s": write_s, "parts_s": out}
+            "build_s": build_s, "simulate_s": sim_s, "write_s": write_s, "parts_s": out,
+            "planner_ipopt_s": ipopt}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,11 +104,16 @@ def main(argv: list[str] | None = None) -> int:
                          "simulate_s_p95": float(np.percentile(sim, 95)),
                          "write_s_median": float(np.median([r["write_s"] for r in rs])),
                          "parts_s_median": parts,
+                         "planner_ipopt_s_median": {
+                             k: float(np.median([r["planner_ipopt_s"][k] for r in rs]))
+                             for k in rs[0]["planner_ipopt_s"]},
                          "fraction_in_view": rs[0]["fraction_in_view"]}
         s = summary[name]
         print(f"{name:16s} simulate median {s['simulate_s_median']:.2f} s (p95 "
               f"{s['simulate_s_p95']:.2f}), write {s['write_s_median']:.2f} s; "
-              + ", ".join(f"{k} {v:.2f}" for k, v in parts.items()), flush=True)
+              + ", ".join(f"{k} {v:.2f}" for k, v in parts.items()) + "; IPOPT "
+              + ", ".join(f"{k} {v:.2f}" for k, v in s["planner_ipopt_s_median"].items()),
+              flush=True)
     write_json_atomic(a.out, {"benchmark": "run_wall", "boresight_version": __version__,
                               "machine": {"cpu_count": os.cpu_count(),
                                           "platform": platform.platform(),

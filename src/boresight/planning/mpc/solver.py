@@ -167,14 +167,16 @@ def solve(solver: Any, tr: Transcription, w0: np.ndarray, p: np.ndarray,
 
 def ipopt_split_ms(st: dict[str, Any]) -> dict[str, float]:
     """Where one IPOPT solve spent its wall time [ms]: function evaluations (objective,
-    constraints, their derivatives, Hessian), the rest (linear algebra and IPOPT itself), and
-    the total; and its processor time (``ipopt_cpu_ms``, what the solve costs on an idle
+    constraints, their derivatives, Hessian), the iteration watch (:class:`Watch`), the rest
+    (linear algebra and IPOPT itself), and the total; and its processor time (``ipopt_cpu_ms``, what the solve costs on an idle
     machine)."""
     if "t_wall_total" not in st:
         return {}
     evals = sum(float(v) for k, v in st.items() if k.startswith("t_wall_nlp_"))
     total = float(st["t_wall_total"])
+    watch = float(st.get("t_wall_callback_fun", 0.0))
     return {"ipopt_total_ms": 1e3 * total, "ipopt_eval_ms": 1e3 * evals,
-            "ipopt_linalg_other_ms": 1e3 * max(total - evals, 0.0),
+            "ipopt_watch_ms": 1e3 * watch,
+            "ipopt_linalg_other_ms": 1e3 * max(total - evals - watch, 0.0),
             "ipopt_cpu_ms": 1e3 * float(st.get("t_proc_total", math.nan)),
             "ipopt_iterations": float(st.get("iter_count", 0))}

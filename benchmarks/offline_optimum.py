@@ -1,0 +1,201 @@
+"""What is possible: one trajectory optimisation over a whole run with full knowledge of the
+target's future, against which the online planner is judged. Writes one JSON (default
+benchmarks/results/offline_optimum.json) and prints one line per scenario.
+
+    python benchmarks/offline_optimum.py [--scenarios a,b] [--set key=value ...]
+        [--node-s 0.5] [--duration S] [--out FILE]
+
+The NLP is the MPC's own (:class:`boresight.planning.mpc.transcription.Transcription`: the
+same model, envelope rows at every RK4 sub-step, objective, weights and -- for an airframe with
+a lift curve -- the lift penalty), stretched over the whole run: ``duration / node-s`` uniform
+nodes from the scenario's start state, the true target's path node by node. It is solved from
+several starts -- the online planner's own closed-loop flight (so the optimum is at least a
+local improvement of what the planner flew) and the planner's constant-bank rollouts -- with
+the reward sharpened in steps (tau 0.05 -> 0.02 with the scenario's weights, then 0.01 ->
+0.005 on visibility alone: the shaping terms only guide the first steps). Each solution is checked on
+a 0.1-s grid: every node is re-integrated from its start state with its own forces and moments
+(RK4, the plant's model) and the fraction of grid points with the target in the camera's cone
+and range is reported, with the largest envelope excess there. These are lower bounds on the
+true optimum (local optima) and upper references for an online planner, in the conditions of
+the scenario they come from. Single thread; one scenario takes minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+
+TAUS = (0.05, 0.02, 0.01, 0.005)
+#: the last steps maximise visibility alone (the shaping terms only guide the first ones)
+PURE_FROM = 2
+SHAPING = ("w_centring", "w_cos", "w_offset", "w_term_cos", "w_term_offset")
+CHECK_DT = 0.1
+
+
+def _nlp(setup, node_s: float, duration: float):
+    """The planner's transcription over the whole run (uniform nodes) and its settings."""
+    from boresight.planning.mpc.transcription import Transcription
+
+    s = setup.planner.s
+    n = int(round(duration / node_s))
+    rep = dataclasses.replace
+    s = rep(s, transcription=rep(s.transcription, nodes=n, node_growth=1.0, fine_nodes=0),
+            recapture=rep(s.recapture, enabled=False))
+    return Transcription(setup.params, setup.envelope, s), s
+
+
+def _target_path(setup, tr, node_s: float):
+    """The true target at the node boundaries: node starts and straight chords."""
+    from boresight.planning.mpc.layout import NodeTargets
+
+    t = node_s * np.arange(tr.N + 1)
+    states = [setup.target.state(float(tk)) for tk in t]
+    pos = np.array([[s.north, s.east] for s in states])
+    return NodeTargets(pos=pos[:-1], vel=np.diff(pos, axis=0) / node_s,
+                       down=float(states[0].p_ned[2]), tau_extra=np.zeros(tr.N),
+                       rho=np.zeros(tr.N)), states
+
+
+def _from_run(run, tr, node_s: float) -> np.ndarray:
+    """The closed-loop flight as a start: states at the node ends, forces averaged per node."""
+    X, U = np.empty((tr.N, 12)), np.empty((tr.N, 6))
+    for k in range(tr.N):
+        a, b = np.searchsorted(run.t, [k * node_s - 1e-9, (k + 1) * node_s - 1e-9])
+        b = min(b, len(run.t) - 1)
+        X[k] = run.x[b]
+        U[k] = run.u[a:max(b, a + 1)].mean(axis=0)
+    lo, hi = tr.u_bounds(-1), tr.u_bounds(1)
+    return tr.pack(X, np.clip(U, lo, hi))
+
+
+def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float) -> dict:
+    """Fraction in view and envelope excess on a CHECK_DT grid, each node re-integrated from
+    its start state with its own controls."""
+    from boresight.aircraft import rk4_step
+
+    X, U = tr.unpack(w)
+    n_sub = max(1, int(round(node_s / CHECK_DT)))
+    h = node_s / n_sub
+    seen, xs = [], []
+    for k in range(tr.N):
+        x = x0 if k == 0 else X[k - 1]
+        for j in range(n_sub):
+            tk = k * node_s + j * h
+            p_t = setup.target.state(tk).p_ned
+            seen.append(bool(setup.camera.sees(x[:3], x[6:9], p_t)))
+            xs.append(x)
+            x = rk4_step(x, U[k], setup.params, h)
+    ex = setup.envelope.excess(np.array(xs).T)
+    return {"fraction_in_view": float(np.mean(seen)),
+            "envelope_excess": {k: round(float(v), 4) for k, v in ex.items() if v > 1e-6}}
+
+
+def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.ndarray, dict]:
+    opts = {"print_time": False, "grad_f": variant["grad_f"], "jac_g": variant["jac_g"],
+            "hess_lag": variant["hess_l"], "calc_lam_p": False, "no_nlp_grad": True,
+            "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+            "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-3, "ipopt.acceptable_iter": 10,
+            "ipopt.mu_strategy": "adaptive", "ipopt.linear_solver": "mumps"}
+    solver = ca.nlpsol("offline", "ipopt", variant["nlp"], opts)
+    w, log = np.asarray(w0, dtype=float), []
+    for i, tau in enumerate(TAUS):
+        t0 = time.perf_counter()
+        r = solver(x0=w, p=params_for_tau(tau, i >= PURE_FROM), lbx=bounds[0], ubx=bounds[1], lbg=tr.lbg,
+                   ubg=tr.ubg)
+        st = solver.stats()
+        w_new = np.asarray(r["x"]).ravel()
+        g = np.asarray(r["g"]).ravel().reshape(tr.N, tr.g_block)
+        defect = float(np.max(np.abs(g[:, :12])))
+        log.append({"tau": tau, "status": st["return_status"], "iterations": st["iter_count"],
+                    "objective": float(r["f"]), "defect": defect,
+                    "time_s": round(time.perf_counter() - t0, 2)})
+        if np.all(np.isfinite(w_new)) and defect < 1e-3:
+            w = w_new
+    return w, {"steps": log}
+
+
+def one(name: str, overrides: list[str], node_s: float, duration: float | None,
+        max_iter: int) -> dict:
+    from boresight.config import load_scenario
+    from boresight.planning.mpc.layout import INDEX
+    from boresight.planning.mpc.receding import Receding
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+
+    sc = load_scenario(name, overrides)
+    setup = build_setup(sc)
+    if getattr(setup.planner, "tr", None) is None:
+        raise SystemExit(f"{name}: the offline optimum needs the MPC planner (planner.kind: mpc)")
+    duration = float(duration or setup.duration)
+    run = simulate(setup)
+    online = float(np.mean(run.visible[run.t < duration - 1e-9]))
+    tr, s = _nlp(setup, node_s, duration)
+    path, _ = _target_path(setup, tr, node_s)
+    x0 = np.asarray(setup.x0, dtype=float)
+
+    def params_for_tau(tau: float, pure: bool) -> np.ndarray:
+        p = tr.parameters(x0, run.u[0], path, node_s, tau, 0.0, setup.camera, None)
+        if pure:
+            p[[INDEX[k] for k in SHAPING]] = 0.0
+        return p
+
+    bounds = tr.start_bounds(x0, node_s)
+    rec = Receding(tr, setup.params, setup.envelope, s.receding)
+    va = float(np.clip(np.linalg.norm(x0[3:6]), setup.envelope.airspeed_min + 2,
+                       setup.envelope.airspeed_max - 2))
+    starts = {"online flight": _from_run(run, tr, node_s)}
+    for bank in s.receding.bank_guesses:
+        starts[f"rollout {math.degrees(bank):+.0f} deg"] = rec.rollout(x0, node_s, bank, va)[0]
+    results = {}
+    for label, w0 in starts.items():
+        t0 = time.perf_counter()
+        w, info = _solve(tr, tr.variants[0], w0, params_for_tau, bounds, max_iter)
+        info.update(_check(setup, tr, w, x0, node_s), time_s=round(time.perf_counter() - t0, 1))
+        results[label] = info
+        print(f"  {name} from {label}: in view {info['fraction_in_view']:.3f} "
+              f"({info['time_s']} s)", flush=True)
+    best = max(results, key=lambda k: results[k]["fraction_in_view"])
+    return {"scenario": name, "overrides": overrides, "duration_s": duration, "node_s": node_s,
+            "nodes": tr.N, "online_fraction_in_view": online, "best_start": best,
+            "offline_fraction_in_view": results[best]["fraction_in_view"], "starts": results}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from boresight import __version__
+    from boresight.io import write_json_atomic
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenarios", default="paper-straight")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE")
+    ap.add_argument("--node-s", type=float, default=0.5)
+    ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--max-iter", type=int, default=1500)
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "offline_optimum.json")
+    a = ap.parse_args(argv)
+    rows = []
+    for name in a.scenarios.split(","):
+        r = one(name, a.overrides, a.node_s, a.duration, a.max_iter)
+        rows.append(r)
+        print(f"{name:16s} offline {r['offline_fraction_in_view']:.3f} (from {r['best_start']})"
+              f", online {r['online_fraction_in_view']:.3f}", flush=True)
+    write_json_atomic(a.out, {"benchmark": "offline_optimum", "boresight_version": __version__,
+                              "check_dt_s": CHECK_DT, "taus": list(TAUS), "results": rows})
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
