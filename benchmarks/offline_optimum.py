@@ -3,12 +3,15 @@ target's future, against which the online planner is judged. Writes one JSON (de
 benchmarks/results/offline_optimum.json) and prints one line per scenario.
 
     python benchmarks/offline_optimum.py [--scenarios a,b] [--set key=value ...]
-        [--node-s 0.5] [--duration S] [--out FILE]
+        [--node-s 0.5] [--duration S] [--tail S] [--out FILE]
 
 The NLP is the MPC's own (:class:`boresight.planning.mpc.transcription.Transcription`: the
 same model, envelope rows at every RK4 sub-step, objective, weights and -- for an airframe with
-a lift curve -- the lift penalty), stretched over the whole run: ``duration / node-s`` uniform
-nodes from the scenario's start state, the true target's path node by node. It is solved from
+a lift curve -- the lift penalty), stretched over the whole run and a ``tail`` beyond it (default 30 s): uniform
+nodes of ``node-s`` from the scenario's start state, the true target's path node by node. Only
+the run's own ``duration`` is counted: without the tail the optimum spends its last seconds
+flying away with the camera pitched back, a turn-around it never has to fly (measured: +0.02 to
++0.07 on the paper's and the Aerosonde's scenarios), which no online planner can copy. It is solved from
 several starts -- the online planner's own closed-loop flight (so the optimum is at least a
 local improvement of what the planner flew) and the planner's constant-bank rollouts -- with
 the reward sharpened in steps (tau 0.05 -> 0.02 with the scenario's weights, then 0.01 ->
@@ -43,12 +46,12 @@ SHAPING = ("w_centring", "w_cos", "w_offset", "w_term_cos", "w_term_offset")
 CHECK_DT = 0.1
 
 
-def _nlp(setup, node_s: float, duration: float):
+def _nlp(setup, node_s: float, span: float):
     """The planner's transcription over the whole run (uniform nodes) and its settings."""
     from boresight.planning.mpc.transcription import Transcription
 
     s = setup.planner.s
-    n = int(round(duration / node_s))
+    n = int(round(span / node_s))
     rep = dataclasses.replace
     s = rep(s, transcription=rep(s.transcription, nodes=n, node_growth=1.0, fine_nodes=0),
             recapture=rep(s.recapture, enabled=False))
@@ -67,21 +70,28 @@ def _target_path(setup, tr, node_s: float):
                        rho=np.zeros(tr.N)), states
 
 
-def _from_run(run, tr, node_s: float) -> np.ndarray:
-    """The closed-loop flight as a start: states at the node ends, forces averaged per node."""
+def _from_run(run, setup, tr, node_s: float) -> np.ndarray:
+    """The closed-loop flight as a start: states at the node ends, forces averaged per node;
+    past the run's end its last forces held (the tail)."""
+    from boresight.aircraft import rk4_step
+
     X, U = np.empty((tr.N, 12)), np.empty((tr.N, 6))
+    lo, hi = tr.u_bounds(-1), tr.u_bounds(1)
     for k in range(tr.N):
         a, b = np.searchsorted(run.t, [k * node_s - 1e-9, (k + 1) * node_s - 1e-9])
-        b = min(b, len(run.t) - 1)
-        X[k] = run.x[b]
-        U[k] = run.u[a:max(b, a + 1)].mean(axis=0)
-    lo, hi = tr.u_bounds(-1), tr.u_bounds(1)
-    return tr.pack(X, np.clip(U, lo, hi))
+        if b < len(run.t):
+            X[k], U[k] = run.x[b], np.clip(run.u[a:max(b, a + 1)].mean(axis=0), lo, hi)
+            continue
+        U[k], x = U[k - 1], X[k - 1]
+        for _ in range(5):
+            x = rk4_step(x, U[k], setup.params, node_s / 5)
+        X[k] = x
+    return tr.pack(X, U)
 
 
-def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float) -> dict:
-    """Fraction in view and envelope excess on a CHECK_DT grid, each node re-integrated from
-    its start state with its own controls."""
+def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float, duration: float) -> dict:
+    """Fraction in view over ``[0, duration)`` and envelope excess on a CHECK_DT grid, each
+    node re-integrated from its start state with its own controls."""
     from boresight.aircraft import rk4_step
 
     X, U = tr.unpack(w)
@@ -92,6 +102,8 @@ def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float) -> dict:
         x = x0 if k == 0 else X[k - 1]
         for j in range(n_sub):
             tk = k * node_s + j * h
+            if tk >= duration - 1e-9:
+                break
             p_t = setup.target.state(tk).p_ned
             seen.append(bool(setup.camera.sees(x[:3], x[6:9], p_t)))
             xs.append(x)
@@ -126,7 +138,7 @@ def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.n
 
 
 def one(name: str, overrides: list[str], node_s: float, duration: float | None,
-        max_iter: int) -> dict:
+        tail: float, max_iter: int) -> dict:
     from boresight.config import load_scenario
     from boresight.planning.mpc.layout import INDEX
     from boresight.planning.mpc.receding import Receding
@@ -140,7 +152,7 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     duration = float(duration or setup.duration)
     run = simulate(setup)
     online = float(np.mean(run.visible[run.t < duration - 1e-9]))
-    tr, s = _nlp(setup, node_s, duration)
+    tr, s = _nlp(setup, node_s, duration + tail)
     path, _ = _target_path(setup, tr, node_s)
     x0 = np.asarray(setup.x0, dtype=float)
 
@@ -154,19 +166,20 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     rec = Receding(tr, setup.params, setup.envelope, s.receding)
     va = float(np.clip(np.linalg.norm(x0[3:6]), setup.envelope.airspeed_min + 2,
                        setup.envelope.airspeed_max - 2))
-    starts = {"online flight": _from_run(run, tr, node_s)}
+    starts = {"online flight": _from_run(run, setup, tr, node_s)}
     for bank in s.receding.bank_guesses:
         starts[f"rollout {math.degrees(bank):+.0f} deg"] = rec.rollout(x0, node_s, bank, va)[0]
     results = {}
     for label, w0 in starts.items():
         t0 = time.perf_counter()
         w, info = _solve(tr, tr.variants[0], w0, params_for_tau, bounds, max_iter)
-        info.update(_check(setup, tr, w, x0, node_s), time_s=round(time.perf_counter() - t0, 1))
+        info.update(_check(setup, tr, w, x0, node_s, duration), time_s=round(time.perf_counter() - t0, 1))
         results[label] = info
         print(f"  {name} from {label}: in view {info['fraction_in_view']:.3f} "
               f"({info['time_s']} s)", flush=True)
     best = max(results, key=lambda k: results[k]["fraction_in_view"])
-    return {"scenario": name, "overrides": overrides, "duration_s": duration, "node_s": node_s,
+    return {"scenario": name, "overrides": overrides, "duration_s": duration, "tail_s": tail,
+            "node_s": node_s,
             "nodes": tr.N, "online_fraction_in_view": online, "best_start": best,
             "offline_fraction_in_view": results[best]["fraction_in_view"], "starts": results}
 
@@ -181,13 +194,15 @@ def main(argv: list[str] | None = None) -> int:
                     metavar="KEY=VALUE")
     ap.add_argument("--node-s", type=float, default=0.5)
     ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--tail", type=float, default=30.0,
+                    help="seconds optimised beyond the run and not counted")
     ap.add_argument("--max-iter", type=int, default=1500)
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "offline_optimum.json")
     a = ap.parse_args(argv)
     rows = []
     for name in a.scenarios.split(","):
-        r = one(name, a.overrides, a.node_s, a.duration, a.max_iter)
+        r = one(name, a.overrides, a.node_s, a.duration, a.tail, a.max_iter)
         rows.append(r)
         print(f"{name:16s} offline {r['offline_fraction_in_view']:.3f} (from {r['best_start']})"
               f", online {r['online_fraction_in_view']:.3f}", flush=True)
