@@ -3,7 +3,7 @@ target's future, against which the online planner is judged. Writes one JSON (de
 benchmarks/results/offline_optimum.json) and prints one line per scenario.
 
     python benchmarks/offline_optimum.py [--scenarios a,b] [--set key=value ...]
-        [--node-s 0.5] [--duration S] [--tail S] [--out FILE]
+        [--node-s 0.5] [--duration S] [--tail S] [--no-margins] [--out FILE]
 
 The NLP is the MPC's own (:class:`boresight.planning.mpc.transcription.Transcription`: the
 same model, envelope rows at every RK4 sub-step, objective, weights and -- for an airframe with
@@ -46,15 +46,20 @@ SHAPING = ("w_centring", "w_cos", "w_offset", "w_term_cos", "w_term_offset")
 CHECK_DT = 0.1
 
 
-def _nlp(setup, node_s: float, span: float):
-    """The planner's transcription over the whole run (uniform nodes) and its settings."""
+def _nlp(setup, node_s: float, span: float, no_margins: bool = False):
+    """The planner's transcription over the whole run (uniform nodes) and its settings;
+    ``no_margins``: the envelope's own limits and the full moment bounds instead of the
+    planner's tightened ones."""
     from boresight.planning.mpc.transcription import Transcription
 
     s = setup.planner.s
     n = int(round(span / node_s))
     rep = dataclasses.replace
-    s = rep(s, transcription=rep(s.transcription, nodes=n, node_growth=1.0, fine_nodes=0),
-            recapture=rep(s.recapture, enabled=False))
+    ts = rep(s.transcription, nodes=n, node_growth=1.0, fine_nodes=0)
+    if no_margins:
+        ts = rep(ts, margin_angle=0.0, margin_airspeed=0.0, margin_altitude=0.0,
+                 moment_fraction=1.0)
+    s = rep(s, transcription=ts, recapture=rep(s.recapture, enabled=False))
     return Transcription(setup.params, setup.envelope, s), s
 
 
@@ -138,7 +143,7 @@ def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.n
 
 
 def one(name: str, overrides: list[str], node_s: float, duration: float | None,
-        tail: float, max_iter: int) -> dict:
+        tail: float, max_iter: int, no_margins: bool = False) -> dict:
     from boresight.config import load_scenario
     from boresight.planning.mpc.layout import INDEX
     from boresight.planning.mpc.receding import Receding
@@ -152,7 +157,7 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     duration = float(duration or setup.duration)
     run = simulate(setup)
     online = float(np.mean(run.visible[run.t < duration - 1e-9]))
-    tr, s = _nlp(setup, node_s, duration + tail)
+    tr, s = _nlp(setup, node_s, duration + tail, no_margins)
     path, _ = _target_path(setup, tr, node_s)
     x0 = np.asarray(setup.x0, dtype=float)
 
@@ -178,7 +183,8 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
         print(f"  {name} from {label}: in view {info['fraction_in_view']:.3f} "
               f"({info['time_s']} s)", flush=True)
     best = max(results, key=lambda k: results[k]["fraction_in_view"])
-    return {"scenario": name, "overrides": overrides, "duration_s": duration, "tail_s": tail,
+    return {"scenario": name, "overrides": overrides, "no_margins": no_margins,
+            "duration_s": duration, "tail_s": tail,
             "node_s": node_s,
             "nodes": tr.N, "online_fraction_in_view": online, "best_start": best,
             "offline_fraction_in_view": results[best]["fraction_in_view"], "starts": results}
@@ -197,12 +203,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tail", type=float, default=30.0,
                     help="seconds optimised beyond the run and not counted")
     ap.add_argument("--max-iter", type=int, default=1500)
+    ap.add_argument("--no-margins", action="store_true",
+                    help="the envelope's own limits and full moment bounds, not the planner's")
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "offline_optimum.json")
     a = ap.parse_args(argv)
     rows = []
     for name in a.scenarios.split(","):
-        r = one(name, a.overrides, a.node_s, a.duration, a.tail, a.max_iter)
+        r = one(name, a.overrides, a.node_s, a.duration, a.tail, a.max_iter, a.no_margins)
         rows.append(r)
         print(f"{name:16s} offline {r['offline_fraction_in_view']:.3f} (from {r['best_start']})"
               f", online {r['online_fraction_in_view']:.3f}", flush=True)
