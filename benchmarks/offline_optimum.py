@@ -10,8 +10,8 @@ same model, envelope rows at every RK4 sub-step, objective, weights and -- for a
 a lift curve -- the lift penalty), stretched over the whole run and a ``tail`` beyond it (default 30 s): uniform
 nodes of ``node-s`` from the scenario's start state, the true target's path node by node. Only
 the run's own ``duration`` is counted: without the tail the optimum spends its last seconds
-flying away with the camera pitched back, a turn-around it never has to fly (measured: +0.02 to
-+0.07 on the paper's and the Aerosonde's scenarios), which no online planner can copy. It is solved from
+flying away with the camera pitched back, a turn-around it never has to fly (measured: up to
++0.07, on the Aerosonde's straight target), which no online planner can copy. It is solved from
 several starts -- the online planner's own closed-loop flight (so the optimum is at least a
 local improvement of what the planner flew) and the planner's constant-bank rollouts -- with
 the reward sharpened in steps (tau 0.05 -> 0.02 with the scenario's weights, then 0.01 ->
