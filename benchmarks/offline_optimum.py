@@ -5,22 +5,23 @@ benchmarks/results/offline_optimum.json) and prints one line per scenario.
     python benchmarks/offline_optimum.py [--scenarios a,b] [--set key=value ...]
         [--node-s 0.5] [--duration S] [--tail S] [--no-margins] [--out FILE]
 
-The NLP is the MPC's own (:class:`boresight.planning.mpc.transcription.Transcription`: the
-same model, envelope rows at every RK4 sub-step, objective, weights and -- for an airframe with
-a lift curve -- the lift penalty), stretched over the whole run and a ``tail`` beyond it (default 30 s): uniform
-nodes of ``node-s`` from the scenario's start state, the true target's path node by node. Only
-the run's own ``duration`` is counted: without the tail the optimum spends its last seconds
-flying away with the camera pitched back, a turn-around it never has to fly (measured: up to
-+0.07, on the Aerosonde's straight target), which no online planner can copy. It is solved from
-several starts -- the online planner's own closed-loop flight (so the optimum is at least a
-local improvement of what the planner flew) and the planner's constant-bank rollouts -- with
-the reward sharpened in steps (tau 0.05 -> 0.02 with the scenario's weights, then 0.01 ->
-0.005 on visibility alone: the shaping terms only guide the first steps). Each solution is checked on
-a 0.1-s grid: every node is re-integrated from its start state with its own forces and moments
-(RK4, the plant's model) and the fraction of grid points with the target in the camera's cone
-and range is reported, with the largest envelope excess there. These are lower bounds on the
-true optimum (local optima) and upper references for an online planner, in the conditions of
-the scenario they come from. Single thread; one scenario takes minutes.
+The NLP is the MPC's own (:class:`boresight.planning.mpc.transcription.Transcription`: the same
+model, envelope rows at every RK4 sub-step, objective, weights and -- for an airframe with a
+lift curve -- the lift penalty), stretched over the whole run and a ``tail`` beyond it (default
+30 s): uniform nodes of ``node-s`` from the scenario's start state, the true target's path node
+by node. Only the run's own ``duration`` is counted: without the tail the optimum spends its
+last seconds flying away with the camera pitched back, a turn-around it never has to fly
+(measured: up to +0.07, on the Aerosonde's straight target), which no online planner can copy.
+It is solved from several starts -- the online planner's own closed-loop flight (a start near
+what the planner flew; its optimisation need not end above that flight: the smooth reward is
+not the fraction in view) and the planner's constant-bank rollouts -- with the reward sharpened
+in steps (tau 0.05 -> 0.02 with the scenario's weights, then 0.01 -> 0.005 on visibility alone:
+the shaping terms only guide the first steps). Each solution is checked on a 0.1-s grid: every
+node is re-integrated from its start state with its own forces and moments (RK4, the plant's
+model) and the fraction of grid points with the target in the camera's cone and range is
+reported, with the largest envelope excess there. These are lower bounds on the true optimum
+(local optima) and upper references for an online planner, in the conditions of the scenario
+they come from. Single thread; one scenario takes 5-10 minutes.
 """
 
 from __future__ import annotations
@@ -128,8 +129,8 @@ def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.n
     w, log = np.asarray(w0, dtype=float), []
     for i, tau in enumerate(TAUS):
         t0 = time.perf_counter()
-        r = solver(x0=w, p=params_for_tau(tau, i >= PURE_FROM), lbx=bounds[0], ubx=bounds[1], lbg=tr.lbg,
-                   ubg=tr.ubg)
+        r = solver(x0=w, p=params_for_tau(tau, i >= PURE_FROM), lbx=bounds[0], ubx=bounds[1],
+                   lbg=tr.lbg, ubg=tr.ubg)
         st = solver.stats()
         w_new = np.asarray(r["x"]).ravel()
         g = np.asarray(r["g"]).ravel().reshape(tr.N, tr.g_block)
@@ -178,7 +179,8 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     for label, w0 in starts.items():
         t0 = time.perf_counter()
         w, info = _solve(tr, tr.variants[0], w0, params_for_tau, bounds, max_iter)
-        info.update(_check(setup, tr, w, x0, node_s, duration), time_s=round(time.perf_counter() - t0, 1))
+        info.update(_check(setup, tr, w, x0, node_s, duration),
+                    time_s=round(time.perf_counter() - t0, 1))
         results[label] = info
         print(f"  {name} from {label}: in view {info['fraction_in_view']:.3f} "
               f"({info['time_s']} s)", flush=True)

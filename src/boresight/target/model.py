@@ -9,7 +9,6 @@ turn rate [rad/s]).
 from __future__ import annotations
 
 import math
-
 from typing import Any
 
 import numpy as np

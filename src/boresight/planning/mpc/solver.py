@@ -168,8 +168,8 @@ def solve(solver: Any, tr: Transcription, w0: np.ndarray, p: np.ndarray,
 def ipopt_split_ms(st: dict[str, Any]) -> dict[str, float]:
     """Where one IPOPT solve spent its wall time [ms]: function evaluations (objective,
     constraints, their derivatives, Hessian), the iteration watch (:class:`Watch`), the rest
-    (linear algebra and IPOPT itself), and the total; and its processor time (``ipopt_cpu_ms``, what the solve costs on an idle
-    machine)."""
+    (linear algebra and IPOPT itself), and the total; and its processor time (``ipopt_cpu_ms``,
+    what the solve costs on an idle machine)."""
     if "t_wall_total" not in st:
         return {}
     evals = sum(float(v) for k, v in st.items() if k.startswith("t_wall_nlp_"))

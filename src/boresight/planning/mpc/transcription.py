@@ -104,7 +104,7 @@ class Transcription:
     def _functions(self, on_build: Callable[[str], None] | None) -> tuple[Any, ...]:
         """What is compiled in (shared by every planner of this shape, :func:`built_once`):
         the node integrator and step, the NLP variants, whether gcc ran and why not."""
-        N, M, params, settings = self.N, self.M, self.params, self.s
+        M, params, settings = self.M, self.params, self.s
         xi, ui, hi, wi = ca.SX.sym("x", 12), ca.SX.sym("u", 6), ca.SX.sym("h"), ca.SX.sym("w", 3)
         xsub, xc = [], xi
         for _ in range(M):
