@@ -260,28 +260,16 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     """
     symbolic = is_symbolic(p_uav_ned, p_target_ned, *[attitude[i] for i in range(3)])
     if not symbolic:
-        return _project_numeric(np.asarray(p_uav_ned, dtype=float),
-                                [np.asarray(attitude[i], dtype=float) for i in range(3)],
-                                np.asarray(p_target_ned, dtype=float), mount, focal_px, cx, cy)
-    R_b = R_bv(attitude[0], attitude[1], attitude[2])
-    R_g = mount.R_gb()
+        p_uav_ned = np.asarray(p_uav_ned, dtype=float)
+        p_target_ned = np.asarray(p_target_ned, dtype=float)
+        attitude = [np.asarray(attitude[i], dtype=float) for i in range(3)]
     d = [p_target_ned[i] - p_uav_ned[i] for i in range(3)]
-    # d_g = R_gb^T R_bv^T d (transposes written out so numpy batches and CasADi both work)
-    d_b = [R_b[0, j] * d[0] + R_b[1, j] * d[1] + R_b[2, j] * d[2] for j in range(3)]
-    d_g = [R_g[0, j] * d_b[0] + R_g[1, j] * d_b[1] + R_g[2, j] * d_b[2] for j in range(3)]
-    R_c = R_cg()  # eq. 9, a constant permutation: camera (x, y, z) = gimbal (y, z, x)
-    x_c, y_c, z_c = (float(R_c[0, j]) * d_g[0] + float(R_c[1, j]) * d_g[1]
-                     + float(R_c[2, j]) * d_g[2] for j in range(3))
-    return vector(cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c)
-
-
-def _project_numeric(p_uav: np.ndarray, attitude: list[np.ndarray], p_target: np.ndarray,
-                     mount: Mount, focal_px: float, cx: float, cy: float) -> Any:
-    """:func:`project_to_pixels` on numpy input: the same products and sums in the same
-    order (the same bits), the three components of each rotation at once."""
-    d = [p_target[i] - p_uav[i] for i in range(3)]
+    # d_c = R_cg^T R_gb^T R_bv^T d; R_cg (eq. 9) is a constant permutation: camera (x, y, z) =
+    # gimbal (y, z, x)
     d_b = _rotate_t(R_bv(attitude[0], attitude[1], attitude[2]), d)
     x_c, y_c, z_c = _rotate_t(_R_CG, _rotate_t(_mount_matrix(mount), d_b))
+    if symbolic:
+        return vector(cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c)
     behind = z_c <= 1e-9
     if np.ndim(behind) == 0:
         if behind:
@@ -292,9 +280,18 @@ def _project_numeric(p_uav: np.ndarray, attitude: list[np.ndarray], p_target: np
     return np.where(behind, np.nan, uv)
 
 
-def _rotate_t(R: np.ndarray, v: list[Any]) -> list[Any]:
-    """``R^T v`` as ``sum_i R[i, j] v_i`` for all ``j`` at once; ``R`` is ``(3, 3, *batch)``,
-    each ``v_i`` of any shape that broadcasts with the batch."""
+def _rotate_t(R: Any, v: list[Any]) -> list[Any]:
+    """``R^T v`` as ``sum_i R[i, j] v_i`` (j = 0, 1, 2), the transpose written out so numpy
+    batches and CasADi both work: on numpy the three components at once (``R`` of shape
+    ``(3, 3, *batch)``, each ``v_i`` broadcasting with the batch), on CasADi symbols one by one
+    -- the same products and sums in the same order either way."""
+    if is_symbolic(R, *v):
+        numeric = isinstance(R, np.ndarray)    # a numeric matrix: plain float coefficients
+
+        def c(i: int, j: int) -> Any:
+            return float(R[i, j]) if numeric else R[i, j]
+
+        return [c(0, j) * v[0] + c(1, j) * v[1] + c(2, j) * v[2] for j in range(3)]
     batch = R.shape[2:]
     nd = max(max(np.ndim(c) for c in v), len(batch))
     Rs = [R[i].reshape((3,) + (1,) * (nd - len(batch)) + batch) for i in range(3)]
@@ -305,12 +302,11 @@ def _rotate_t(R: np.ndarray, v: list[Any]) -> list[Any]:
 _R_CG = np.asarray(R_cg(), dtype=float)
 
 
-def _mount_matrix(mount: Mount) -> np.ndarray:
-    """eq. 8 of a numeric mount, computed once per mount."""
-    try:
-        return _mount_cached(float(mount.elevation), float(mount.azimuth))
-    except TypeError:  # pragma: no cover - a numpy array of angles
-        return np.asarray(mount.R_gb(), dtype=float)
+def _mount_matrix(mount: Mount) -> Any:
+    """eq. 8 of the mount: computed once per numeric mount, symbolic for a symbolic one."""
+    if is_symbolic(mount.elevation, mount.azimuth):
+        return mount.R_gb()
+    return _mount_cached(float(mount.elevation), float(mount.azimuth))
 
 
 @functools.lru_cache(maxsize=64)
