@@ -120,10 +120,11 @@ def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float, duration: fl
 
 
 def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.ndarray, dict]:
-    opts = {"print_time": False, "grad_f": variant["grad_f"], "jac_g": variant["jac_g"],
-            "hess_lag": variant["hess_l"], "calc_lam_p": False, "no_nlp_grad": True,
-            "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
-            "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-3, "ipopt.acceptable_iter": 10,
+    from boresight.planning.mpc.solver import derivative_options
+
+    opts = {**derivative_options(variant), "print_time": False, "ipopt.print_level": 0,
+            "ipopt.sb": "yes", "ipopt.max_iter": max_iter, "ipopt.tol": 1e-6,
+            "ipopt.acceptable_tol": 1e-3, "ipopt.acceptable_iter": 10,
             "ipopt.mu_strategy": "adaptive", "ipopt.linear_solver": "mumps"}
     solver = ca.nlpsol("offline", "ipopt", variant["nlp"], opts)
     w, log = np.asarray(w0, dtype=float), []

@@ -26,7 +26,7 @@ import numpy as np
 from boresight.planning.mpc.settings import SolverSettings
 from boresight.planning.mpc.transcription import Transcription
 
-__all__ = ["Solvers", "SolveResult", "Watch", "solve", "ipopt_split_ms"]
+__all__ = ["Solvers", "SolveResult", "Watch", "solve", "ipopt_split_ms", "derivative_options"]
 
 
 @dataclass
@@ -100,6 +100,17 @@ class Watch(ca.Callback):
         return 0
 
 
+def derivative_options(variant: dict[str, Any], exact_hessian: bool = True) -> dict[str, Any]:
+    """The nlpsol options that hand IPOPT the transcription's own sparse derivatives (the
+    objective gradient, the constraint Jacobian and, for the exact Hessian, the Lagrangian's)
+    instead of CasADi's automatic ones."""
+    opts: dict[str, Any] = {"grad_f": variant["grad_f"], "jac_g": variant["jac_g"],
+                            "calc_lam_p": False, "no_nlp_grad": True}
+    if exact_hessian:
+        opts["hess_lag"] = variant["hess_l"]
+    return opts
+
+
 class Solvers:
     """The three IPOPT instances of one NLP variant: ``cold`` (from a guess), ``first`` (the
     first call's multistart, a larger cap) and ``warm`` (primal + dual warm start), sharing
@@ -109,9 +120,8 @@ class Solvers:
                  accept_defect: float) -> None:
         self.watch = Watch(tr, accept_defect)
         opts: dict[str, Any] = {
-            "print_time": False, "record_time": True, "grad_f": variant["grad_f"],
-            "jac_g": variant["jac_g"], "calc_lam_p": False, "no_nlp_grad": True,
-            "iteration_callback": self.watch,
+            **derivative_options(variant, s.hessian == "exact"),
+            "print_time": False, "record_time": True, "iteration_callback": self.watch,
             "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_cold_iter, "ipopt.tol": s.tol,
             "ipopt.acceptable_tol": s.acceptable_tol,
@@ -123,8 +133,6 @@ class Solvers:
             # MUMPS's scaling, same iterations and solutions on these well-scaled variables
             "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
         }
-        if s.hessian == "exact":
-            opts["hess_lag"] = variant["hess_l"]
         nlp = variant["nlp"]
         warm = dict(opts)
         warm.update({"ipopt.warm_start_init_point": "yes",
