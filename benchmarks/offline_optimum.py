@@ -130,8 +130,8 @@ def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.n
     w, log = np.asarray(w0, dtype=float), []
     for i, tau in enumerate(TAUS):
         t0 = time.perf_counter()
-        r = solver(x0=w, p=params_for_tau(tau, i >= PURE_FROM), lbx=bounds[0], ubx=bounds[1],
-                   lbg=tr.lbg, ubg=tr.ubg)
+        r = solver(x0=w, p=params_for_tau(tau, i >= PURE_FROM), lbx=bounds.lbw, ubx=bounds.ubw,
+                   lbg=bounds.lbg, ubg=bounds.ubg)
         st = solver.stats()
         w_new = np.asarray(r["x"]).ravel()
         g = np.asarray(r["g"]).ravel().reshape(tr.N, tr.g_block)
@@ -149,6 +149,7 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     from boresight.config import load_scenario
     from boresight.planning.mpc.layout import INDEX
     from boresight.planning.mpc.receding import Receding
+    from boresight.planning.mpc.recovery import start_bounds
     from boresight.sim.build import build_setup
     from boresight.sim.closed_loop import simulate
 
@@ -169,7 +170,7 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
             p[[INDEX[k] for k in SHAPING]] = 0.0
         return p
 
-    bounds = tr.start_bounds(x0, node_s)
+    bounds = start_bounds(tr, x0, params_for_tau(TAUS[0], False), node_s)
     rec = Receding(tr, setup.params, setup.envelope, s.receding)
     va = float(np.clip(np.linalg.norm(x0[3:6]), setup.envelope.airspeed_min + 2,
                        setup.envelope.airspeed_max - 2))

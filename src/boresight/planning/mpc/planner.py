@@ -38,6 +38,7 @@ from boresight.planning.mpc.receding import (
     shift_plan,
     with_stats,
 )
+from boresight.planning.mpc.recovery import start_bounds
 from boresight.planning.mpc.settings import MPCSettings
 from boresight.planning.mpc.solver import Solvers, ipopt_split_ms, solve
 from boresight.planning.mpc.transcription import Transcription
@@ -160,12 +161,12 @@ class MPCPlanner:
                                  self._wind)
 
         p, p_cold = params(s.reward.tau), params(s.reward.tau_cold)
+        bw = rc.bounds = start_bounds(tr, x0, p, dt)
         cands = rc.candidates(var.fg, self._prev, t, dt, x0, p,
                               want_guesses=not seen or lost or self._rejected)
         best = start = min(cands, key=lambda c: c.score)
         if cands[0].name == "shifted" and cands[0].score <= best.score + s.receding.switch_margin:
             start = cands[0]
-        bw = tr.start_bounds(x0, dt)
         budget = s.solver.first_deadline_s if self._prev is None else self.budget_s
         deadline, watch = self._t_start + budget, var.watch
         if self._prev is None and s.solver.first_multistart:

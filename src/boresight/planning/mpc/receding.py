@@ -18,6 +18,7 @@ import numpy as np
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.planning.autopilot import Autopilot
 from boresight.planning.base import Plan, SolverStats
+from boresight.planning.mpc.recovery import Bounds
 from boresight.planning.mpc.settings import RecedingSettings
 from boresight.planning.mpc.transcription import Transcription
 
@@ -57,6 +58,7 @@ class Receding:
         self.tr, self.params, self.env, self.s = tr, params, envelope, settings
         self.autopilot = Autopilot(params, envelope)
         self.wind = np.zeros(3)   # steady wind of this replan (the air-relative model's)
+        self.bounds: Bounds | None = None   # this replan's NLP bounds (None: the transcription's)
         self._maps: dict[int, Any] = {}
 
     # --- trajectories --------------------------------------------------------------------
@@ -184,8 +186,9 @@ class Receding:
         tr = self.tr
         f, g = fg(w, p)
         g = np.asarray(g).ravel().reshape(tr.N, tr.g_block)
-        lb = tr.lbg.reshape(g.shape)
-        ub = tr.ubg.reshape(g.shape)
+        b = self.bounds
+        lb = (tr.lbg if b is None else b.lbg).reshape(g.shape)
+        ub = (tr.ubg if b is None else b.ubg).reshape(g.shape)
         viol = np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
         defect = float(np.max(np.abs(g[:, :12])))
         scale = np.where(np.isfinite(lb), np.abs(lb), 0.0) + np.where(np.isfinite(ub),

@@ -29,6 +29,9 @@ class TranscriptionSettings:
     margin_angle, margin_airspeed, margin_altitude : tightening of the envelope limits.
     margin_recovery_mps : a start beyond the tightened altitude limits (at the ceiling) is
         led back inside at this vertical speed.
+    recovery_s : a start beyond any other tightened limit (a gust's angle of attack or
+        sideslip, an overshot roll) is given its excess, shrinking to none over this time
+        (:mod:`boresight.planning.mpc.recovery`).
     moment_fraction : fraction of the envelope's moment bounds the planner may use.
     w_rates, w_du, w_vw : penalties on body rates, on input changes (scaled) and on v, w, which
         keep the undamped rigid body from chattering between nodes.
@@ -47,6 +50,7 @@ class TranscriptionSettings:
     margin_airspeed: float = 0.5
     margin_altitude: float = 2.0
     margin_recovery_mps: float = 2.0
+    recovery_s: float = 2.0
     moment_fraction: float = 0.5
     w_rates: float = 0.05
     w_du: float = 0.02

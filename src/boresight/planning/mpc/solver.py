@@ -23,6 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from boresight.planning.mpc.recovery import Bounds
 from boresight.planning.mpc.settings import SolverSettings
 from boresight.planning.mpc.transcription import Transcription
 
@@ -151,13 +152,13 @@ class Solvers:
 
 def solve(solver: Any, tr: Transcription, w0: np.ndarray, p: np.ndarray,
           lam_x: np.ndarray | None = None, lam_g: np.ndarray | None = None,
-          bounds: tuple[np.ndarray, np.ndarray] | None = None, watch: Watch | None = None,
+          bounds: Bounds | None = None, watch: Watch | None = None,
           deadline: float = math.inf) -> SolveResult:
-    """One IPOPT solve from ``w0`` (with multipliers when given) within the variable
-    ``bounds`` (default: the transcription's), stopped by ``watch`` at ``deadline``
-    (``time.perf_counter``) if it is not done by then."""
-    lbw, ubw = bounds if bounds is not None else (tr.lbw, tr.ubw)
-    args = dict(x0=w0, p=p, lbx=lbw, ubx=ubw, lbg=tr.lbg, ubg=tr.ubg)
+    """One IPOPT solve from ``w0`` (with multipliers when given) within ``bounds`` (default:
+    the transcription's; a replan's come from :func:`.recovery.start_bounds`), stopped by
+    ``watch`` at ``deadline`` (``time.perf_counter``) if it is not done by then."""
+    b = bounds if bounds is not None else Bounds(tr.lbw, tr.ubw, tr.lbg, tr.ubg)
+    args = dict(x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg)
     if lam_x is not None and lam_g is not None:
         args.update(lam_x0=lam_x, lam_g0=lam_g)
     if watch is not None:

@@ -161,24 +161,6 @@ class Transcription:
         lb[3] = 1.0  # forward flight (alpha rows also keep u > 0)
         return lb / X_SCALE, ub / X_SCALE
 
-    def start_bounds(self, x0: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds of one replan: a start above the ceiling less its margin (or below
-        the floor plus its margin) is led back at ``margin_recovery_mps`` instead of being
-        demanded at the first node end (an infeasible NLP)."""
-        e, ts = self.env, self.s.transcription
-        h0, hi, lo = -float(x0[2]), e.altitude_max - ts.margin_altitude, \
-            e.altitude_min + ts.margin_altitude
-        if lo <= h0 <= hi:
-            return self.lbw, self.ubw
-        t_s, lens = self.node_times()
-        ramp = ts.margin_recovery_mps * dt * (t_s + lens)
-        lbw, ubw = self.lbw.copy(), self.ubw.copy()
-        if h0 > hi:
-            lbw[2::18] = -np.maximum(hi, h0 - ramp) / X_SCALE[2]
-        else:
-            ubw[2::18] = -np.minimum(lo, h0 + ramp) / X_SCALE[2]
-        return lbw, ubw
-
     def u_bounds(self, sign: int) -> np.ndarray:
         """Upper (+1) or lower (-1) control bounds [N, N m] (unscaled)."""
         e, f = self.env, self.s.transcription.moment_fraction

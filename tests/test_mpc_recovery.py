@@ -1,0 +1,121 @@
+"""A replan that starts outside the envelope (a gust's angle of attack or sideslip, an
+overshot roll): its NLP is given the start's excess, shrinking to none over ``recovery_s``,
+instead of being infeasible from the first sub-step."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import boresight.planning.mpc.planner as planner_module
+from boresight.aircraft import AircraftParams, Envelope
+from boresight.camera import Camera, Mount
+from boresight.objectives import Objective
+from boresight.planning.horizon import FixedHorizon
+from boresight.planning.mpc import MPCPlanner, MPCSettings, SolverSettings, TranscriptionSettings
+from boresight.planning.mpc.recovery import Bounds
+from boresight.sim.closed_loop import initial_state
+from boresight.target import Straight
+
+CAM = Camera(Mount.degrees(90.0), fov=math.radians(60.0), max_range=600.0)
+ENV = Envelope()
+HORIZON = 10.0
+
+
+def _planner() -> MPCPlanner:
+    s = MPCSettings(transcription=TranscriptionSettings(nodes=10, substeps=2, fine_nodes=0),
+                    objective=Objective(method=1), solver=SolverSettings(jit=False))
+    return MPCPlanner(AircraftParams.aerosonde(), ENV, CAM, s, FixedHorizon(HORIZON))
+
+
+def _gusted(alpha_deg: float = 0.0, beta_deg: float = 0.0, roll_deg: float = 0.0) -> np.ndarray:
+    """Level flight at 22 m/s whose air velocity a gust has turned by ``alpha``/``beta``."""
+    x = initial_state(north=-60.0, east=20.0, altitude=120.0, airspeed=22.0, heading=0.0)
+    a, b = math.radians(alpha_deg), math.radians(beta_deg)
+    x[3:6] = 22.0 * np.array([math.cos(a) * math.cos(b), math.sin(b),
+                              math.sin(a) * math.cos(b)])
+    x[6] = math.radians(roll_deg)
+    return x
+
+
+def _alpha_beta(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    va = np.linalg.norm(X[:, 3:6], axis=1)
+    return np.degrees(np.arctan2(X[:, 5], X[:, 3])), np.degrees(np.arcsin(X[:, 4] / va))
+
+
+TARGET = Straight(0.0, 0.0, 4.0, 0.0)
+
+
+def test_a_start_inside_the_envelope_keeps_the_transcriptions_bounds():
+    pl = _planner()
+    pl.plan(0.0, _gusted(alpha_deg=3.0), TARGET.state(0.0))
+    b, tr = pl.receding.bounds, pl.tr
+    assert isinstance(b, Bounds)
+    assert b.lbg is tr.lbg and b.ubg is tr.ubg and b.lbw is tr.lbw and b.ubw is tr.ubw
+
+
+GUSTS = [dict(alpha_deg=24.0), dict(beta_deg=14.0), dict(alpha_deg=20.0, beta_deg=10.0)]
+
+
+@pytest.mark.parametrize("start", GUSTS)
+def test_a_gusted_start_is_planned_back_inside_instead_of_falling_back(start):
+    """From 24 deg of angle of attack (limit 12) or 14 deg of sideslip (limit 5; with the
+    side force bounded the sideslip cannot be gone in a sub-step, so the NLP with the envelope
+    from the first sub-step is infeasible and the replan falls back, below), the start's excess
+    shrinking over ``recovery_s``: solved, and the plan is back inside the limits from
+    ``recovery_s`` on."""
+    x0, tgt = _gusted(**start), TARGET.state(0.0)
+    plan = _planner().plan(0.0, x0, tgt)
+    assert not plan.stats.fallback, plan.stats.status
+    rec = _planner().s.transcription.recovery_s
+    t = np.arange(len(plan.predicted_states)) * plan.node_dt
+    alpha, beta = _alpha_beta(plan.predicted_states)
+    later = t >= rec - 1e-9
+    assert later.sum() >= 3
+    assert np.all(alpha[later] <= math.degrees(ENV.alpha_max) + 1e-3)
+    assert np.all(np.abs(beta[later]) <= math.degrees(ENV.beta_max) + 1e-3)
+    # before that the plan may be outside a limit, never further out than its start
+    a_lim, b_lim = math.degrees(ENV.alpha_max), math.degrees(ENV.beta_max)
+    assert np.all(alpha <= max(alpha[0], a_lim) + 1e-6)
+    assert np.all(np.abs(beta) <= max(abs(beta[0]), b_lim) + 1e-6)
+
+
+@pytest.mark.parametrize("start", GUSTS[1:])
+def test_without_the_widening_a_sideslipped_start_falls_back(monkeypatch, start):
+    """The check that the test above can fail: the transcription's own bounds from the same
+    sideslipped start make IPOPT report the problem infeasible and the planner fly a guess."""
+    def plain(tr, x0, p, dt):
+        return Bounds(tr.lbw, tr.ubw, tr.lbg, tr.ubg)
+
+    monkeypatch.setattr(planner_module, "start_bounds", plain)
+    plan = _planner().plan(0.0, _gusted(**start), TARGET.state(0.0))
+    assert plan.stats.fallback and "Infeasible" in plan.stats.status
+
+
+def test_the_widening_is_the_start_excess_and_gone_by_recovery_s():
+    pl = _planner()
+    x0 = _gusted(alpha_deg=24.0, roll_deg=55.0)
+    pl.plan(0.0, x0, TARGET.state(0.0))
+    b, tr = pl.receding.bounds, pl.tr
+    N, M, blk = tr.N, tr.M, tr.g_block
+    ub, ub0 = b.ubg.reshape(N, blk), tr.ubg.reshape(N, blk)
+    dt = HORIZON / N
+    t_s, lens = tr.node_times()
+    sub_t = dt * (t_s[:, None] + lens[:, None] * np.arange(1, M + 1)[None, :] / M)
+    rec = pl.s.transcription.recovery_s
+    # the upper angle-of-attack row (w - u tan(alpha_max - margin) <= 0) at each sub-step
+    cols = [12 + j * 9 + 1 for j in range(M)]
+    widen = ub[:, cols] - ub0[:, cols]
+    ma = pl.s.transcription.margin_angle
+    row0 = x0[5] - x0[3] * math.tan(ENV.alpha_max - ma)
+    np.testing.assert_allclose(widen, row0 * np.clip(1 - sub_t / rec, 0, None), rtol=1e-12,
+                               atol=1e-12)
+    assert np.all(widen[sub_t >= rec] == 0.0) and widen[0, 0] > 0.0
+    # the roll bound of the node-end states likewise (scaled variables)
+    ubw, ubw0 = b.ubw.reshape(N, 18), tr.ubw.reshape(N, 18)
+    assert ubw[0, 6] > ubw0[0, 6]
+    assert np.all(ubw[sub_t[:, -1] >= rec, 6] == ubw0[sub_t[:, -1] >= rec, 6])
+    # rows the start keeps are not touched: the lower alpha row, the airspeed rows
+    np.testing.assert_array_equal(b.lbg, tr.lbg)
