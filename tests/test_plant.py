@@ -189,6 +189,52 @@ def test_wind_aware_planning_keeps_the_airspeed_the_blind_one_does_not():
     assert out["estimate"] < 0.5 < out["none"]
 
 
+class _StateRecorder:
+    """Wraps a planner and keeps the own state and wind it was handed."""
+
+    def __init__(self, inner):
+        self.inner, self.name, self.seen = inner, inner.name, []
+
+    def reset(self):
+        self.seen.clear()
+        self.inner.reset()
+
+    def plan(self, t, own_state, target, estimate=None, wind=None):
+        self.seen.append((t, np.array(own_state), None if wind is None else np.array(wind)))
+        return self.inner.plan(t, own_state, target, estimate, wind)
+
+
+@pytest.mark.parametrize("mode", ["estimate", "truth", "none"])
+def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
+    """The planner's state in wind has the body air velocity the air data measure (the wind
+    estimate's own measurement, 0.5 m/s noise; the true one with ``truth``), not the ground
+    velocity less the steady wind, which carries every gust; wind-blind, the ground velocity."""
+    from boresight.config import load_scenario
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+
+    sc = load_scenario("paper-sine", ["duration_s=12", "estimator.kind=truth",
+                                      "planner.kind=baseline", f"planner.wind={mode}",
+                                      "wind={speed_mps: 10, from_deg: 0, turbulence: moderate}"])
+    setup = build_setup(sc)
+    rec = setup.planner = _StateRecorder(setup.planner)
+    run = simulate(setup)
+    k = np.array([int(round(t / setup.dt)) for t, _, _ in rec.seen])
+    v = np.array([x[3:6] for _, x, _ in rec.seen])
+    np.testing.assert_array_equal(np.array([x[6:9] for _, x, _ in rec.seen]), run.x[k, 6:9])
+    if mode == "none":
+        np.testing.assert_array_equal(v, run.x[k, 3:6])
+        return
+    err = v - run.x_air[k, 3:6]
+    if mode == "truth":
+        np.testing.assert_allclose(err, 0.0, atol=1e-12)
+    else:
+        assert 0.05 < np.std(err) < 1.0 and np.max(np.abs(err)) < 2.5   # the air-data noise
+    # what the ground velocity less the planner's steady wind would have said: the gusts
+    gusted = [air_relative(run.x[i], w)[3:6] for i, (_, _, w) in zip(k, rec.seen, strict=True)]
+    assert np.max(np.abs(np.array(gusted) - run.x_air[k, 3:6])) > 2.0
+
+
 def test_rigid_body_plant_step_is_rk4_step_bit_for_bit():
     from boresight.aircraft import rk4_step
     from boresight.plant.rigid_body import RigidBodyPlant

@@ -24,6 +24,8 @@ class WindEstimator:
     sigma_mps: float = 0.5
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     estimate: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    #: the body air velocity measured in the last step (None before the first)
+    air_velocity: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not (self.tau_s > 0 and self.sigma_mps >= 0):
@@ -32,12 +34,14 @@ class WindEstimator:
 
     def reset(self, rng: np.random.Generator) -> None:
         self.rng, self.estimate, self._started = rng, np.zeros(3), False
+        self.air_velocity = None
 
     def update(self, x_ground: np.ndarray, x_air: np.ndarray, dt: float) -> np.ndarray:
         """One step: ``x_ground`` the true state (inertial body velocity), ``x_air`` the same
         with the air-relative body velocity. Returns the estimate [m/s, NED]."""
         R = R_bv(x_ground[6], x_ground[7], x_ground[8])
         v_air = x_air[3:6] + self.sigma_mps * self.rng.standard_normal(3)
+        self.air_velocity = v_air
         meas = R @ (x_ground[3:6] - v_air)
         if not self._started:
             self.estimate, self._started = meas, True

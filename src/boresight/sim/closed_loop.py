@@ -175,7 +175,8 @@ def simulate(setup: Setup, progress: Callable[[float], None] | None = None) -> R
                                DETECTION_KINDS.index(det.kind), -1, math.nan, det.z))
         if k % every_replan == 0:
             w_plan = _planner_wind(setup, wind, setup.wind_estimator)
-            plan = replan(setup, tk, x[k], estimate, truth, w_plan)
+            plan = replan(setup, tk, x[k], estimate, truth, w_plan,
+                          measured_air_velocity(setup, x_air))
             replans.append(plan_record(plan, tk))
             predicted.append((tk, _predicted_path(plan)))
             if progress is not None:
@@ -222,16 +223,43 @@ def air_data(setup: Setup, tk: float, xk: np.ndarray) -> tuple[np.ndarray | None
 
 
 def replan(setup: Setup, tk: float, xk: np.ndarray, estimate, truth,
-           w_plan: np.ndarray | None) -> Plan:
+           w_plan: np.ndarray | None, air_velocity: np.ndarray | None = None) -> Plan:
     """Call the planner at ``tk`` from the state ``xk``: the filter's belief (on the plane the
-    filter assumes) or, without an estimate, the truth; the state made air-relative with the
-    wind the planner is given (``w_plan``, None: none)."""
+    filter assumes) or, without an estimate, the truth; the state made air-relative for the
+    wind the planner is given (``w_plan``, None: none, the ground velocity taken for the air
+    velocity): its body velocity is the measured ``air_velocity`` when there is one, else the
+    ground velocity less ``w_plan``.
+
+    Why the measured air velocity: ``w_plan`` is a *steady* wind, so the ground velocity less
+    it carries every gust -- in moderate turbulence 15-30 deg of angle of attack or 10 deg of
+    sideslip that the wing is not flying -- and the planner would plan to correct a state the
+    aircraft is not in (and find it infeasible). The air data give the angle of attack,
+    sideslip and airspeed the aircraft has; the gust is then an error of the predicted ground
+    track, which the next replan corrects."""
     if estimate is not None:
         belief = estimate.to_target_state(down=setup.tracker.plane_down).predicted(tk)
     else:
         belief = truth
-    x_nav = xk if w_plan is None else air_relative(xk, w_plan)
-    return setup.planner.plan(tk, x_nav.copy(), belief, estimate=estimate, wind=w_plan)
+    if w_plan is None:
+        x_nav = xk.copy()
+    elif air_velocity is not None:
+        x_nav = np.array(xk, dtype=float)
+        x_nav[3:6] = air_velocity
+    else:
+        x_nav = air_relative(xk, w_plan)
+    return setup.planner.plan(tk, x_nav, belief, estimate=estimate, wind=w_plan)
+
+
+def measured_air_velocity(setup: Setup, x_air: np.ndarray) -> np.ndarray | None:
+    """The body air velocity the planner starts from in wind: the air data the on-board wind
+    estimate took in this step (``planner.wind: estimate``), the true one (``truth``), none in
+    still air or wind-blind."""
+    if setup.wind is None or setup.planner_wind == "none":
+        return None
+    west = setup.wind_estimator
+    if setup.planner_wind == "estimate" and west is not None and west.air_velocity is not None:
+        return west.air_velocity.copy()
+    return np.asarray(x_air[3:6], dtype=float).copy()
 
 
 def plan_step(setup: Setup, plan: Plan, tk: float, xk: np.ndarray, x_air: np.ndarray,
