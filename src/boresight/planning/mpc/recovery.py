@@ -60,15 +60,15 @@ def start_bounds(tr, x0: np.ndarray, p: np.ndarray, dt: float) -> Bounds:
             lbw[2::18] = -np.maximum(hi, h0 - ramp) / X_SCALE[2]
         else:
             ubw[2::18] = -np.minimum(lo, h0 + ramp) / X_SCALE[2]
-    rows = np.asarray(tr._path(ca.DM(x0), ca.DM(p[:NG]), True)).ravel()
-    lbi, ubi = tr._path_bounds(True)
+    rows = np.asarray(tr.envelope_rows(ca.DM(x0), ca.DM(p[:NG]), True)).ravel()
+    lbi, ubi = tr.envelope_bounds(True)
     over, under = np.maximum(rows - ubi, 0.0), np.maximum(lbi - rows, 0.0)
     if not (np.any(over > 0.0) or np.any(under > 0.0)):
         return Bounds(lbw, ubw, tr.lbg, tr.ubg)
     N, M = tr.N, tr.M
     sub_t = dt * (t_s[:, None] + lens[:, None] * np.arange(1, M + 1)[None, :] / M)
     decay = np.clip(1.0 - sub_t / ts.recovery_s, 0.0, None)        # (N, M)
-    n_end = len(tr._path_bounds(False)[0])
+    n_end = len(tr.envelope_bounds(False)[0])
     lbg, ubg = tr.lbg.reshape(N, tr.g_block).copy(), tr.ubg.reshape(N, tr.g_block).copy()
     for j in range(M):
         n_rows = len(rows) if j < M - 1 else n_end

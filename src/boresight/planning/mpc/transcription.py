@@ -94,7 +94,7 @@ class Transcription:
         built, made = built_once(key, lambda: self._functions(on_build))
         self.integrate, self.step, self.variants, compiled, self.codegen_error = built
         self.compiled_now = made and compiled
-        (lbi, ubi), (lbe, ube) = self._path_bounds(True), self._path_bounds(False)
+        (lbi, ubi), (lbe, ube) = self.envelope_bounds(True), self.envelope_bounds(False)
         self.lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
         self.ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
         lbz, ubz = self._state_bounds()
@@ -126,7 +126,7 @@ class Transcription:
 
     # --- the envelope --------------------------------------------------------------------
     @staticmethod
-    def _path(x: Any, P: Any, interior: bool) -> Any:
+    def envelope_rows(x: Any, P: Any, interior: bool) -> Any:
         """Envelope rows of one state: airspeed^2, two alpha rows, beta (all points) and, at
         sub-steps inside a node, roll, pitch and the three body rates (at the node ends these
         and the altitude are plain variable bounds). The alpha/beta limits are parameters."""
@@ -138,7 +138,7 @@ class Transcription:
             rows += [x[6], x[7], x[9], x[10], x[11]]
         return ca.vertcat(*rows)
 
-    def _path_bounds(self, interior: bool) -> tuple[np.ndarray, np.ndarray]:
+    def envelope_bounds(self, interior: bool) -> tuple[np.ndarray, np.ndarray]:
         e, ts = self.env, self.s.transcription
         ma, inf = ts.margin_angle, np.inf
         lb = [(e.airspeed_min + ts.margin_airspeed) ** 2, -inf, 0.0, -inf]
@@ -226,7 +226,7 @@ class Transcription:
             cost = cost - h * ((1.0 - rho) * tr + sh) + h * g("w_rates") * ca.sumsqr(xe[9:12]) \
                 + h * g("w_vw") * (xe[4] ** 2 + g("c_w") * xe[5] ** 2) \
                 + h * g("w_lift") * self._lift_defect(xe, uk, P, float(self.u_scale[2]) / 8.0) ** 2
-            rows.append(self._path(xe, P, interior=j < M - 1))
+            rows.append(self.envelope_rows(xe, P, interior=j < M - 1))
         xN = z * xs
         # recapture: expected visibility over the sigma points at the node end (§VI)
         exp_vis = 0
