@@ -26,7 +26,8 @@ HORIZON = 10.0
 
 def _planner() -> MPCPlanner:
     s = MPCSettings(transcription=TranscriptionSettings(nodes=10, substeps=2, fine_nodes=0),
-                    objective=Objective(method=1), solver=SolverSettings(jit=False))
+                    objective=Objective(method=1),
+                    solver=SolverSettings(jit=False, first_deadline_s=1e4))   # iterations decide
     return MPCPlanner(AircraftParams.aerosonde(), ENV, CAM, s, FixedHorizon(HORIZON))
 
 
