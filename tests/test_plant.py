@@ -206,16 +206,18 @@ class _StateRecorder:
 
 @pytest.mark.parametrize("mode", ["estimate", "truth", "none"])
 def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
-    """The planner's state in wind has the body air velocity the air data measure (the wind
-    estimate's own measurement, 0.5 m/s noise; the true one with ``truth``), not the ground
-    velocity less the steady wind, which carries every gust; wind-blind, the ground velocity."""
+    """An airframe's planner state in wind has the body air velocity the air data measure (the
+    wind estimate's own measurement, 0.5 m/s noise; the true one with ``truth``), not the
+    ground velocity less the steady wind, which carries every gust; wind-blind, the ground
+    velocity."""
     from boresight.config import load_scenario
     from boresight.sim.build import build_setup
     from boresight.sim.closed_loop import simulate
 
     sc = load_scenario("paper-sine", ["duration_s=12", "estimator.kind=truth",
                                       "planner.kind=baseline", f"planner.wind={mode}",
-                                      "wind={speed_mps: 10, from_deg: 0, turbulence: moderate}"])
+                                      "wind={speed_mps: 10, from_deg: 0, turbulence: moderate}",
+                                      *AERO])
     setup = build_setup(sc)
     rec = setup.planner = _StateRecorder(setup.planner)
     run = simulate(setup)
@@ -233,6 +235,24 @@ def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
     # what the ground velocity less the planner's steady wind would have said: the gusts
     gusted = [air_relative(run.x[i], w)[3:6] for i, (_, _, w) in zip(k, rec.seen, strict=True)]
     assert np.max(np.abs(np.array(gusted) - run.x_air[k, 3:6])) > 2.0
+
+
+def test_the_rigid_body_in_wind_starts_from_its_ground_velocity_less_the_wind():
+    """The paper's rigid body is not pushed by the air: its planner state stays the ground
+    velocity less the steady wind the planner is told, gusts and all."""
+    from boresight.config import load_scenario
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+
+    sc = load_scenario("paper-sine", ["duration_s=6", "estimator.kind=truth",
+                                      "planner.kind=baseline", "planner.wind=truth",
+                                      "wind={speed_mps: 10, from_deg: 0, turbulence: moderate}"])
+    setup = build_setup(sc)
+    rec = setup.planner = _StateRecorder(setup.planner)
+    run = simulate(setup)
+    for t, x, w in rec.seen:
+        i = int(round(t / setup.dt))
+        np.testing.assert_allclose(x, air_relative(run.x[i], w), atol=1e-12)
 
 
 def test_rigid_body_plant_step_is_rk4_step_bit_for_bit():

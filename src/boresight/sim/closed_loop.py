@@ -251,10 +251,14 @@ def replan(setup: Setup, tk: float, xk: np.ndarray, estimate, truth,
 
 
 def measured_air_velocity(setup: Setup, x_air: np.ndarray) -> np.ndarray | None:
-    """The body air velocity the planner starts from in wind: the air data the on-board wind
-    estimate took in this step (``planner.wind: estimate``), the true one (``truth``), none in
-    still air or wind-blind."""
-    if setup.wind is None or setup.planner_wind == "none":
+    """The body air velocity the planner starts from in wind, for an airframe the air pushes
+    (a plant flown through the inner loop): the air data the on-board wind estimate took in
+    this step (``planner.wind: estimate``), the true one (``truth``). None in still air,
+    wind-blind, and for the paper's rigid body, whose commanded forces the air does not change:
+    its ground velocity less the steady wind is the state its own model flies (measured: with
+    the air data its replans fell back 97 times in 1 200 at 10 m/s against 20, in view 0.787
+    against 0.886; the Aerosonde's 53 -> 2, 0.639 -> 0.716)."""
+    if setup.wind is None or setup.planner_wind == "none" or setup.inner_loop is None:
         return None
     west = setup.wind_estimator
     if setup.planner_wind == "estimate" and west is not None and west.air_velocity is not None:
