@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from boresight.planning.mpc.layout import NG, X_SCALE
@@ -60,7 +59,7 @@ def start_bounds(tr, x0: np.ndarray, p: np.ndarray, dt: float) -> Bounds:
             lbw[2::18] = -np.maximum(hi, h0 - ramp) / X_SCALE[2]
         else:
             ubw[2::18] = -np.minimum(lo, h0 + ramp) / X_SCALE[2]
-    rows = np.asarray(tr.envelope_rows(ca.DM(x0), ca.DM(p[:NG]), True)).ravel()
+    rows = tr.envelope_rows(np.asarray(x0, dtype=float), np.asarray(p[:NG], dtype=float), True)
     lbi, ubi = tr.envelope_bounds(True)
     over, under = np.maximum(rows - ubi, 0.0), np.maximum(lbi - rows, 0.0)
     if not (np.any(over > 0.0) or np.any(under > 0.0)):

@@ -36,6 +36,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from boresight._backend import vector
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.camera import Camera, Mount, cos_off_axis
 from boresight.objectives import (
@@ -129,14 +130,15 @@ class Transcription:
     def envelope_rows(x: Any, P: Any, interior: bool) -> Any:
         """Envelope rows of one state: airspeed^2, two alpha rows, beta (all points) and, at
         sub-steps inside a node, roll, pitch and the three body rates (at the node ends these
-        and the altitude are plain variable bounds). The alpha/beta limits are parameters."""
+        and the altitude are plain variable bounds). The alpha/beta limits are parameters.
+        On CasADi symbols in the NLP, on numbers for a start's excess (:mod:`.recovery`)."""
         u, v, w = x[3], x[4], x[5]
         va2 = u**2 + v**2 + w**2
         rows = [va2, w - u * P[INDEX["tan_alpha_max"]], w - u * P[INDEX["tan_alpha_min"]],
                 v**2 - P[INDEX["sin2_beta"]] * va2]
         if interior:
             rows += [x[6], x[7], x[9], x[10], x[11]]
-        return ca.vertcat(*rows)
+        return vector(*rows)
 
     def envelope_bounds(self, interior: bool) -> tuple[np.ndarray, np.ndarray]:
         e, ts = self.env, self.s.transcription
