@@ -84,6 +84,7 @@ class Transcription:
                  on_build: Callable[[str], None] | None = None) -> None:
         self.params, self.env, self.s = params, envelope, settings
         self.u_scale = input_scale(params)
+        self._node_times: tuple[np.ndarray, np.ndarray] | None = None
         ts = settings.transcription
         self.N, self.M = ts.nodes, ts.substeps
         N, M = self.N, self.M
@@ -262,13 +263,18 @@ class Transcription:
     def node_times(self) -> tuple[np.ndarray, np.ndarray]:
         """Node start times and lengths in units of ``dt = T_hor / N`` (they sum to N): the
         first ``fine_nodes`` are ``1 / fine_split`` of the others, and the lengths grow by
-        ``node_growth`` from node to node."""
-        ts = self.s.transcription
-        N, gr = self.N, ts.node_growth
-        lens = gr ** np.arange(N)
-        lens[:ts.fine_nodes] /= ts.fine_split
-        lens = lens * N / lens.sum()
-        return np.concatenate([[0.0], np.cumsum(lens)[:-1]]), lens
+        ``node_growth`` from node to node. Computed once (read-only arrays)."""
+        if self._node_times is None:
+            ts = self.s.transcription
+            N, gr = self.N, ts.node_growth
+            lens = gr ** np.arange(N)
+            lens[:ts.fine_nodes] /= ts.fine_split
+            lens = lens * N / lens.sum()
+            starts = np.concatenate([[0.0], np.cumsum(lens)[:-1]])
+            for a in (starts, lens):
+                a.flags.writeable = False
+            self._node_times = (starts, lens)
+        return self._node_times
 
     def _node_derivatives(self, recap: bool) -> list[ca.Function]:
         """The node function, its constraint Jacobian, cost gradient and Lagrangian Hessian."""
