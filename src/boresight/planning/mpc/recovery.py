@@ -23,10 +23,14 @@ than its start.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from boresight.planning.mpc.layout import NG, X_SCALE
+
+if TYPE_CHECKING:
+    from boresight.planning.mpc.transcription import Transcription
 
 __all__ = ["Bounds", "start_bounds"]
 
@@ -44,9 +48,9 @@ class Bounds:
     ubg: np.ndarray
 
 
-def start_bounds(tr, x0: np.ndarray, p: np.ndarray, dt: float) -> Bounds:
+def start_bounds(tr: Transcription, x0: np.ndarray, p: np.ndarray, dt: float) -> Bounds:
     """The bounds of the replan from ``x0`` with parameters ``p`` and node length ``dt``
-    (module doc); ``tr`` is the :class:`~.transcription.Transcription`."""
+    (module doc)."""
     e, ts = tr.env, tr.s.transcription
     t_s, lens = tr.node_times()
     lbw, ubw = tr.lbw, tr.ubw
