@@ -29,6 +29,7 @@ import boresight.planning.mpc.solver as mpc_solver  # noqa: E402
 from boresight import __version__  # noqa: E402
 from boresight.config import load_scenario  # noqa: E402
 from boresight.io import write_json_atomic  # noqa: E402
+from boresight.planning.mpc.recovery import Bounds  # noqa: E402
 from boresight.sim.build import build_setup  # noqa: E402
 from boresight.sim.closed_loop import simulate  # noqa: E402
 
@@ -61,10 +62,11 @@ def main(argv: list[str] | None = None) -> int:
     records = []
     solve = mpc_solver.solve
 
-    def record(solver, tr, w0, p, lam_x=None, lam_g=None):
+    def record(solver, tr, w0, p, lam_x=None, lam_g=None, bounds=None, *args, **kwargs):
         if solver.name() == "mpc_warm":
-            records.append((w0.copy(), p.copy(), lam_x.copy(), lam_g.copy()))
-        return solve(solver, tr, w0, p, lam_x, lam_g)
+            b = bounds if bounds is not None else Bounds(tr.lbw, tr.ubw, tr.lbg, tr.ubg)
+            records.append((w0.copy(), p.copy(), lam_x.copy(), lam_g.copy(), b))
+        return solve(solver, tr, w0, p, lam_x, lam_g, bounds, *args, **kwargs)
 
     mpc_solver.ca.nlpsol, mpc_planner.solve = capture, record
     try:
@@ -72,15 +74,14 @@ def main(argv: list[str] | None = None) -> int:
         simulate(setup)
     finally:
         mpc_solver.ca.nlpsol, mpc_planner.solve = nlpsol, solve
-    tr = setup.planner.tr
     nlp, opts = built["mpc_warm"]
     results = {}
     for label, extra in VARIANTS.items():
         solver = nlpsol(f"replay{len(results)}", "ipopt", nlp, {**opts, **extra})
         ms, its, fs, ok = [], [], [], 0
-        for w0, p, lx, lg in records:
+        for w0, p, lx, lg, b in records:
             t0 = time.perf_counter()
-            r = solver(x0=w0, p=p, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg,
+            r = solver(x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg,
                        lam_x0=lx, lam_g0=lg)
             ms.append(1e3 * (time.perf_counter() - t0))
             st = solver.stats()
