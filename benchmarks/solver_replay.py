@@ -3,7 +3,7 @@ NLP it solved (start point, multipliers, parameters), then solve the same NLPs a
 option variants and compare time, iterations and objective. Single thread; writes one JSON
 (default benchmarks/results/solver_replay.json).
 
-    python benchmarks/solver_replay.py [--scenario paper-sine] [--out FILE]
+    python benchmarks/solver_replay.py [--scenario paper-sine] [--set KEY=VALUE] [--out FILE]
 
 Variants: the planner's own options; IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of
 MUMPS; MUMPS orderings and scaling; the adaptive barrier update. Every variant solves the
@@ -48,6 +48,8 @@ VARIANTS = {
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="paper-sine")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="a scenario override (repeatable)")
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "solver_replay.json")
     a = ap.parse_args(argv)
@@ -70,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
 
     mpc_solver.ca.nlpsol, mpc_planner.solve = capture, record
     try:
-        setup = build_setup(load_scenario(a.scenario, ["estimator.kind=truth"]))
+        setup = build_setup(load_scenario(a.scenario, ["estimator.kind=truth", *a.overrides]))
         simulate(setup)
     finally:
         mpc_solver.ca.nlpsol, mpc_planner.solve = nlpsol, solve
@@ -99,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['median_ms']:.1f} ms, p95 {r['p95_ms']:.1f} ms, {r['iterations_mean']:.1f} "
               f"iterations x {r['ms_per_iteration']:.2f} ms, objective {r['objective_mean']:.3f}")
     write_json_atomic(a.out, {"benchmark": "solver_replay", "boresight_version": __version__,
-                              "scenario": a.scenario, "variants": results})
+                              "scenario": a.scenario, "overrides": a.overrides,
+                              "variants": results})
     return 0
 
 
