@@ -74,6 +74,10 @@ class MPCSpec(Spec):
     fine_nodes: int = Field(default(TranscriptionSettings, "fine_nodes"), ge=0, le=200,
                             description="The first nodes are half as long as the others "
                             "(the near horizon, where turn-arounds are flown, resolved finely).")
+    recovery_s: float = Field(default(TranscriptionSettings, "recovery_s"), gt=0, le=60,
+                              description="A replan that starts beyond an envelope limit (a "
+                              "gust, an overshoot) may be that far out at first, less and less "
+                              "until this many seconds into the horizon.")
     tau: float = Field(default(RewardSettings, "tau"), gt=0, le=1, description="Sharpness of "
                        "the smooth visibility 0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)) at "
                        "the start of the horizon.")
@@ -140,7 +144,7 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
     rep = dataclasses.replace
     return MPCSettings(
         transcription=rep(TranscriptionSettings(), nodes=spec.nodes, substeps=spec.substeps,
-                          fine_nodes=spec.fine_nodes, lift=lift),
+                          fine_nodes=spec.fine_nodes, recovery_s=spec.recovery_s, lift=lift),
         objective=build_objective(objective),
         reward=rep(RewardSettings(), tau=spec.tau, tau_rate=spec.tau_rate_per_s,
                    tau_uncertainty=spec.tau_uncertainty),
