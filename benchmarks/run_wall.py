@@ -4,7 +4,7 @@ evaluations, the iteration watch, linear algebra and the rest). Writes one JSON 
 benchmarks/results/run_wall.json).
 
     python benchmarks/run_wall.py [--scenarios paper-sine,paper-straight] [--repeat 3]
-                                  [--figures] [--out FILE]
+                                  [--figures] [--set KEY=VALUE] [--out FILE]
 
 Single thread. Each component is timed by wrapping the object that does it (the planner's
 ``plan``, the tracker's ``step``, the sensor's ``frame``, the plant's ``step``) with a
@@ -45,7 +45,7 @@ class _Timed:
         object.__setattr__(obj, method, timed)   # frozen dataclasses too
 
 
-def one(name: str, figures: bool) -> dict:
+def one(name: str, figures: bool, overrides: list[str] | None = None) -> dict:
     from boresight.config import load_scenario
     from boresight.io import write_run
     from boresight.metrics import compute_metrics
@@ -53,7 +53,7 @@ def one(name: str, figures: bool) -> dict:
     from boresight.sim.build import build_setup
     from boresight.sim.closed_loop import simulate
 
-    sc = load_scenario(name)
+    sc = load_scenario(name, overrides or [])
     t0 = time.perf_counter()
     setup = build_setup(sc)
     build_s = time.perf_counter() - t0
@@ -90,13 +90,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenarios", default="paper-sine,paper-straight")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--figures", action="store_true", help="also time the PNG figures")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="a scenario override for every run (repeatable)")
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "run_wall.json")
     a = ap.parse_args(argv)
     summary, rows = {}, []
     for name in a.scenarios.split(","):
-        one(name, a.figures)                       # compile and warm the caches
-        rs = [one(name, a.figures) for _ in range(a.repeat)]
+        one(name, a.figures, a.overrides)          # compile and warm the caches
+        rs = [one(name, a.figures, a.overrides) for _ in range(a.repeat)]
         rows += rs
         sim = np.array([r["simulate_s"] for r in rs])
         parts = {k: float(np.median([r["parts_s"][k] for r in rs])) for k in rs[0]["parts_s"]}
@@ -118,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
                               "machine": {"cpu_count": os.cpu_count(),
                                           "platform": platform.platform(),
                                           "load_1min": os.getloadavg()[0]},
-                              "single_thread": True, "summary": summary, "runs": rows})
+                              "single_thread": True, "overrides": a.overrides, "summary": summary,
+                              "runs": rows})
     print(f"wrote {a.out}")
     return 0
 

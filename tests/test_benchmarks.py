@@ -8,6 +8,8 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
@@ -28,3 +30,30 @@ def test_solver_replay_records_and_replays_the_planners_warm_nlps(tmp_path):
     assert own["iterations_mean"] >= 1.0 and own["median_ms"] > 0.0
     # every variant solved the same recorded problems
     assert {v["nlps"] for v in variants.values()} == {own["nlps"]}
+
+
+def test_run_wall_splits_a_run_into_its_parts(tmp_path):
+    out = tmp_path / "wall.json"
+    assert _load("run_wall").main(["--scenarios", "paper-sine", "--repeat", "1",
+                                   "--set", "duration_s=4", "--out", str(out)]) == 0
+    s = json.loads(out.read_text())["summary"]["paper-sine"]
+    parts = s["parts_s_median"]
+    assert set(parts) == {"planner", "plant", "filter", "sensing", "loop"}
+    assert all(v >= 0.0 for v in parts.values()) and parts["planner"] > 0.0
+    assert sum(parts.values()) == pytest.approx(s["simulate_s_median"], rel=1e-9)
+    assert s["planner_ipopt_s_median"]["ipopt_total"] > 0.0
+    assert 0.0 <= s["fraction_in_view"] <= 1.0
+
+
+def test_offline_optimum_solves_a_short_run_and_checks_it_on_the_grid(tmp_path):
+    out = tmp_path / "offline.json"
+    assert _load("offline_optimum").main(["--scenarios", "paper-straight", "--duration", "6",
+                                          "--tail", "2", "--set", "duration_s=6",
+                                          "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["results"][0]
+    assert r["nodes"] == 16 and r["duration_s"] == 6.0
+    assert set(r["starts"]) == {"online flight", "rollout +0 deg", "rollout +35 deg",
+                                "rollout -35 deg"}
+    assert 0.0 <= r["offline_fraction_in_view"] <= 1.0
+    assert r["offline_fraction_in_view"] == max(v["fraction_in_view"]
+                                                for v in r["starts"].values())
