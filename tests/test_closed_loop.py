@@ -2,6 +2,7 @@ import math
 
 import numpy as np
 import pytest
+from planners import RecordingPlanner
 
 from boresight.aircraft import AircraftParams, Envelope
 from boresight.camera import Camera, Mount
@@ -150,21 +151,6 @@ def test_clutter_does_not_reinitialise_a_good_track():
     assert setup.tracker.reinit_times == [] and run.frames.reinit_times == ()
     assert 0.1 < m["estimation"]["rejected_fraction"] < 0.3
     assert m["estimation"]["north_error_m"]["mean"] < 3.0
-
-
-class RecordingPlanner:
-    """Wraps a planner and keeps what it was handed."""
-
-    def __init__(self, inner):
-        self.inner, self.name, self.seen = inner, inner.name, []
-
-    def reset(self):
-        self.seen.clear()
-        self.inner.reset()
-
-    def plan(self, t, own_state, target, estimate=None, wind=None):
-        self.seen.append((t, target, estimate))
-        return self.inner.plan(t, own_state, target, estimate, wind)
 
 
 def test_frame_rate_reported_is_the_rate_flown():

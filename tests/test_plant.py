@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from planners import RecordingPlanner
 
 from boresight.aircraft import AircraftParams, air_relative, level_state, rigid_body_derivative
 from boresight.planning.inner_loop import InnerLoop, Setpoint, linearize
@@ -189,21 +190,6 @@ def test_wind_aware_planning_keeps_the_airspeed_the_blind_one_does_not():
     assert out["estimate"] < 0.5 < out["none"]
 
 
-class _StateRecorder:
-    """Wraps a planner and keeps the own state and wind it was handed."""
-
-    def __init__(self, inner):
-        self.inner, self.name, self.seen = inner, inner.name, []
-
-    def reset(self):
-        self.seen.clear()
-        self.inner.reset()
-
-    def plan(self, t, own_state, target, estimate=None, wind=None):
-        self.seen.append((t, np.array(own_state), None if wind is None else np.array(wind)))
-        return self.inner.plan(t, own_state, target, estimate, wind)
-
-
 @pytest.mark.parametrize("mode", ["estimate", "truth", "none"])
 def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
     """An airframe's planner state in wind has the body air velocity the air data measure (the
@@ -219,11 +205,11 @@ def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
                                       "wind={speed_mps: 10, from_deg: 0, turbulence: moderate}",
                                       *AERO])
     setup = build_setup(sc)
-    rec = setup.planner = _StateRecorder(setup.planner)
+    rec = setup.planner = RecordingPlanner(setup.planner)
     run = simulate(setup)
-    k = np.array([int(round(t / setup.dt)) for t, _, _ in rec.seen])
-    v = np.array([x[3:6] for _, x, _ in rec.seen])
-    np.testing.assert_array_equal(np.array([x[6:9] for _, x, _ in rec.seen]), run.x[k, 6:9])
+    k = np.array([int(round(t / setup.dt)) for t, _, _ in rec.states])
+    v = np.array([x[3:6] for _, x, _ in rec.states])
+    np.testing.assert_array_equal(np.array([x[6:9] for _, x, _ in rec.states]), run.x[k, 6:9])
     if mode == "none":
         np.testing.assert_array_equal(v, run.x[k, 3:6])
         return
@@ -233,7 +219,7 @@ def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
     else:
         assert 0.05 < np.std(err) < 1.0 and np.max(np.abs(err)) < 2.5   # the air-data noise
     # what the ground velocity less the planner's steady wind would have said: the gusts
-    gusted = [air_relative(run.x[i], w)[3:6] for i, (_, _, w) in zip(k, rec.seen, strict=True)]
+    gusted = [air_relative(run.x[i], w)[3:6] for i, (_, _, w) in zip(k, rec.states, strict=True)]
     assert np.max(np.abs(np.array(gusted) - run.x_air[k, 3:6])) > 2.0
 
 
@@ -248,9 +234,9 @@ def test_the_rigid_body_in_wind_starts_from_its_ground_velocity_less_the_wind():
                                       "planner.kind=baseline", "planner.wind=truth",
                                       "wind={speed_mps: 10, from_deg: 0, turbulence: moderate}"])
     setup = build_setup(sc)
-    rec = setup.planner = _StateRecorder(setup.planner)
+    rec = setup.planner = RecordingPlanner(setup.planner)
     run = simulate(setup)
-    for t, x, w in rec.seen:
+    for t, x, w in rec.states:
         i = int(round(t / setup.dt))
         np.testing.assert_allclose(x, air_relative(run.x[i], w), atol=1e-12)
 
