@@ -8,8 +8,9 @@ Every case is a full closed loop with the MPC on the true target state (so the w
 filter, is what changes), its solves capped by iterations only (a 10-s wall-time cap, so the
 figures do not depend on the machine's load). The aerosonde flies with the envelope it can fly
 (airspeed 20-32 m/s, angle of attack up to 15 deg, side force up to 3 N: coordinated
-turns), and so does the rigid body it is
-compared with; ``--paper-envelope`` flies the rigid body with the paper's (15 m/s) as well.
+turns), and so does the rigid body it is compared with; on that envelope a down-looking camera
+flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``).
+``--paper-envelope`` flies the rigid body with the paper's (15 m/s) as well.
 """
 
 from __future__ import annotations
@@ -27,11 +28,18 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 AIRFRAME_ENVELOPE = ["aircraft.envelope.airspeed_min_mps=20", "aircraft.envelope.fy_max_N=3",
                      "aircraft.envelope.alpha_max_deg=15", "initial.airspeed_mps=22"]
+#: the turn-back planner settings of the aero-* built-ins (and the ops-* ones), for a down-looking
+#: camera on the airframe envelope: a fixed 16-s horizon with 8 half-length near nodes and a
+#: heavier terminal aim (README, "Plants, wind and the inner loop")
+TURN_BACK = ["planner.horizon={kind: fixed, fixed_s: 16}", "planner.mpc.nodes=20",
+             "planner.mpc.fine_nodes=8", "objective.weights.terminal_cos_xi=4",
+             "objective.weights.terminal_offset=0.3"]
 WINDS = [(0.0, 0.0, "none")] + [(5.0, d, "light") for d in (0, 90, 180, 270)] + \
         [(10.0, d, "moderate") for d in (0, 90, 180, 270)]
 
 
 def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
+    from boresight.config import load_scenario
     from boresight.pipeline import run_scenario
 
     scenario, plant, speed, from_deg, turb, planner_wind, paper_env = case
@@ -40,6 +48,8 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
           f"wind={{speed_mps: {speed}, from_deg: {from_deg}, turbulence: {turb}}}"]
     if not paper_env:
         ov += AIRFRAME_ENVELOPE
+        if load_scenario(scenario).camera.elevation_deg > 45.0:   # a down-looking camera
+            ov += TURN_BACK
     m = run_scenario(scenario, ov).metrics
     return {"scenario": scenario, "plant": plant, "wind_mps": speed, "from_deg": from_deg,
             "turbulence": turb, "planner_wind": planner_wind, "paper_envelope": paper_env,

@@ -255,3 +255,18 @@ def test_the_mpc_plans_the_cub_with_its_own_mass_envelope_and_lift():
     scaled = np.r_[tr.lbw, tr.ubw].reshape(-1, 18)[:, 12:]     # the inputs, scaled
     assert np.max(np.abs(scaled)) <= 1.0 + 1e-9 and np.max(np.abs(scaled[:, 0])) > 0.2
     assert setup.x0[2] == pytest.approx(-300.0, abs=1e-3)     # the trimmed start
+
+
+def test_the_cub_sine_builtin_flies_the_mpc_with_turn_back_planning():
+    need("jsbsim", "jsbsim")
+    from boresight.pipeline import run_scenario
+
+    sc = load_scenario("cub-sine")
+    assert sc.plant.kind == "jsbsim" and sc.planner.horizon.kind == "fixed"
+    assert sc.planner.mpc.fine_nodes == 8 and sc.objective.weights.terminal_cos_xi == 4.0
+    res = run_scenario("cub-sine", ["duration_s=10"])
+    run, m = res.run, res.metrics
+    assert run.info.plant == "jsbsim-J3Cub"
+    assert m["replan"]["failures"] == 0                    # every replan flew its own solve
+    assert m["fraction_in_view"] > 0.9                     # it starts with the target in view
+    assert np.all(-run.x[:, 2] > 300.0)                    # it stays up where it was trimmed

@@ -26,15 +26,17 @@ target:
 planner:
   kind: mpc
   replan_period_s: 1.0
-  horizon:
-    kind: dynamic
-    max_s: 20
-    min_s: 12
-    gain_s_per_m: 1.0
+  # Turn-back planning (as the ops-* scenarios): at 20 m/s or more and without flat turns the
+  # aircraft must fly past the target and turn back; a fixed 16-s horizon whose first 8 nodes
+  # are half as long plans the turn-backs, where eq. 27 shortens the horizon near the target
+  # (README, "Plants, wind and the inner loop": +0.07..0.10 in view on this envelope).
+  horizon: {kind: fixed, fixed_s: 16}
+  mpc: {nodes: 20, fine_nodes: 8}
   baseline:
     airspeed_mps: 22
 objective:
   method: 2
+  weights: {terminal_cos_xi: 4, terminal_offset: 0.3}
 plant:
   kind: aerosonde
 aircraft:
