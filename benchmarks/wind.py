@@ -2,14 +2,16 @@
 wind-aware and wind-blind planning. Writes one JSON (default benchmarks/results/wind.json).
 
     python benchmarks/wind.py [-j 2] [--scenarios paper-sine,paper-straight,side-mpc]
-                              [--plants rigid-body,aerosonde] [--duration 100] [--out FILE]
+                              [--plants rigid-body,aerosonde] [--paper-envelope]
+                              [--set KEY=VALUE] [--out FILE]
 
 Every case is a full closed loop with the MPC on the true target state (so the wind, not the
 filter, is what changes), its solves capped by iterations only (a 10-s wall-time cap, so the
 figures do not depend on the machine's load). The aerosonde flies with the envelope it can fly
 (airspeed 20-32 m/s, angle of attack up to 15 deg, side force up to 3 N: coordinated
 turns), and so does the rigid body it is compared with; on that envelope a down-looking camera
-flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``).
+flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``); ``--set``
+overrides come last (they win over both).
 ``--paper-envelope`` flies the rigid body with the paper's (15 m/s) as well.
 """
 
@@ -42,7 +44,7 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
     from boresight.config import load_scenario
     from boresight.pipeline import run_scenario
 
-    scenario, plant, speed, from_deg, turb, planner_wind, paper_env = case
+    scenario, plant, speed, from_deg, turb, planner_wind, paper_env, extra = case
     ov = ["estimator.kind=truth", f"plant.kind={plant}", f"planner.wind={planner_wind}",
           "planner.mpc.max_solve_time_s=10",
           f"wind={{speed_mps: {speed}, from_deg: {from_deg}, turbulence: {turb}}}"]
@@ -50,6 +52,7 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
         ov += AIRFRAME_ENVELOPE
         if load_scenario(scenario).camera.elevation_deg > 45.0:   # a down-looking camera
             ov += TURN_BACK
+    ov += list(extra)
     m = run_scenario(scenario, ov).metrics
     return {"scenario": scenario, "plant": plant, "wind_mps": speed, "from_deg": from_deg,
             "turbulence": turb, "planner_wind": planner_wind, "paper_envelope": paper_env,
@@ -66,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenarios", default="paper-sine,paper-straight,side-mpc")
     ap.add_argument("--plants", default="rigid-body,aerosonde")
     ap.add_argument("--paper-envelope", action="store_true")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="a scenario override for every case (repeatable)")
     ap.add_argument("-j", "--workers", type=int, default=2)
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "wind.json")
@@ -73,9 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     cases = []
     for sc, plant, (speed, d, turb) in itertools.product(a.scenarios.split(","),
                                                          a.plants.split(","), WINDS):
-        cases.append((sc, plant, speed, d, turb, "estimate", a.paper_envelope))
+        cases.append((sc, plant, speed, d, turb, "estimate", a.paper_envelope, a.overrides))
         if speed >= 10.0:
-            cases.append((sc, plant, speed, d, turb, "none", a.paper_envelope))
+            cases.append((sc, plant, speed, d, turb, "none", a.paper_envelope, a.overrides))
     with ProcessPoolExecutor(max_workers=max(1, a.workers)) as pool:
         rows = list(pool.map(one, cases))
     for r in rows:
@@ -83,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['from_deg']:3.0f} {r['turbulence']:8s} planner {r['planner_wind']:8s} in view "
               f"{r['fraction_in_view']:.3f} failures {r['failures']}", flush=True)
     write_json_atomic(a.out, {"benchmark": "wind", "boresight_version": __version__,
+                              "overrides": a.overrides,
                               "machine": {"cpu_count": os.cpu_count(),
                                           "platform": platform.platform()},
                               "results": rows})

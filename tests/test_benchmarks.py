@@ -57,3 +57,16 @@ def test_offline_optimum_solves_a_short_run_and_checks_it_on_the_grid(tmp_path):
     assert 0.0 <= r["offline_fraction_in_view"] <= 1.0
     assert r["offline_fraction_in_view"] == max(v["fraction_in_view"]
                                                 for v in r["starts"].values())
+
+
+def test_plan_tracking_finds_the_rigid_body_flying_its_plan_exactly(tmp_path):
+    out = tmp_path / "tracking.json"
+    assert _load("plan_tracking").main(["--scenarios", "paper-sine", "--set", "duration_s=6",
+                                        "--set", "estimator.kind=truth",
+                                        "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["results"][0]
+    assert r["replans"] == 6
+    # the paper's rigid body flies the plan's own forces: what was planned is what flew
+    assert r["roll_error_rms_deg"] < 0.05 and r["xi_error_rms_deg"] < 0.05
+    assert r["position_error_mean_m"] < 0.01
+    assert r["first_node_out_unplanned"] == 0.0 and r["first_node_in_against_plan"] == 0.0
