@@ -139,6 +139,38 @@ def test_inner_loop_protects_the_angle_of_attack():
     assert max(alpha) < 15.0 + 3.0
 
 
+def test_the_pull_up_is_no_faster_than_the_lift_at_the_alpha_limit_allows():
+    """Out of a 24-deg dive at 23 m/s asked for +7 deg of pitch at once (what the pursuit
+    guidance asks after a failed replan): without the pull-up limit the nose comes up at
+    60 deg/s and the angle of attack overshoots the 15-deg limit; with it the pitch rate stays
+    near g (n_max - 1) / Va and the angle of attack below the limit."""
+    import dataclasses
+
+    plant = AerodynamicPlant(P)
+    t0, free = _loop(plant, 23.0)
+    k0, k1 = plant.lift_curve()
+    n_per_va2 = (k0 + k1 * free.alpha_max) / (P.mass * P.gravity)
+    limited = dataclasses.replace(free, load_factor_per_va2=n_per_va2)
+    q_up = P.gravity * (n_per_va2 * 23.0**2 - 1.0) / 23.0
+    out = {}
+    for name, loop in (("free", free), ("limited", limited)):
+        loop.reset()
+        plant.reset(t0.delta)
+        x = t0.state().copy()
+        x[7] = math.radians(-24.0)
+        alpha, q = [], []
+        for _ in range(250):
+            sp = Setpoint(roll=0.0, pitch=math.radians(7.0), airspeed=23.0)
+            x = plant.step(x, loop.command(sp, x, 0.02), np.zeros(3), 0.02)
+            alpha.append(math.atan2(x[5], x[3]))
+            q.append(x[10])
+        out[name] = (max(alpha), max(q), x[7])
+    assert out["free"][0] > math.radians(16.0) and out["free"][1] > 3.0 * q_up
+    assert out["limited"][0] < math.radians(15.0)
+    assert out["limited"][1] < 1.5 * q_up
+    assert abs(out["limited"][2] - math.radians(7.0)) < math.radians(2.0)   # it gets there
+
+
 AERO = ["plant.kind=aerosonde", "aircraft.envelope.airspeed_min_mps=20",
         "aircraft.envelope.alpha_max_deg=15", "initial.airspeed_mps=22"]
 

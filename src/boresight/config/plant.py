@@ -93,7 +93,8 @@ def build_plant(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState) 
     response = linearize(lambda x, d: plant.derivative(x, d, zero), t0.state(), t0.delta,
                          [(t.airspeed, t.elevator, t.throttle) for t in trims],
                          plant.actuators.max_deflection)
-    return BuiltPlant(plant, _inner_loop(response, params, envelope), params, envelope, x0)
+    return BuiltPlant(plant, _inner_loop(response, params, envelope, plant.lift_curve()), params,
+                      envelope, x0)
 
 
 def _design_airspeed(spec: PlantSpec, envelope: Envelope) -> float:
@@ -101,11 +102,16 @@ def _design_airspeed(spec: PlantSpec, envelope: Envelope) -> float:
 
 
 def _inner_loop(response: AirframeResponse, params: AircraftParams, envelope: Envelope,
-                gains: InnerLoopGains | None = None, airspeed_min: float = 0.0) -> InnerLoop:
+                lift: tuple[float, float], gains: InnerLoopGains | None = None,
+                airspeed_min: float = 0.0) -> InnerLoop:
+    """The inner loop of an airframe whose lift is ``(k0 + k1 alpha) Va^2`` [N]."""
+    k0, k1 = lift
     return InnerLoop(response, gravity=params.gravity, gains=gains,
                      roll_rate_max=0.5 * envelope.p_max, roll_max=0.92 * envelope.roll_max,
                      pitch_max=0.92 * envelope.pitch_max, alpha_max=envelope.alpha_max,
-                     airspeed_min=airspeed_min)
+                     airspeed_min=airspeed_min,
+                     load_factor_per_va2=(k0 + k1 * envelope.alpha_max)
+                     / (params.mass * params.gravity))
 
 
 def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState) -> BuiltPlant:
@@ -153,7 +159,7 @@ def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState
     # a weak engine loses speed in a pull-up faster than the throttle restores it: speed
     # protection at the envelope's slowest speed (the next plan must start inside it)
     x0 = plant.start(build_initial_state(initial))
-    return BuiltPlant(plant, _inner_loop(response, plant.params, envelope, gains,
+    return BuiltPlant(plant, _inner_loop(response, plant.params, envelope, plant.lift, gains,
                                          envelope.airspeed_min), plant.params, envelope, x0)
 
 

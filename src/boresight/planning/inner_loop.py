@@ -6,7 +6,11 @@ ch. 6) on the airframe's own linear response.
 * roll -> aileron: PID on roll with the roll rate (and the plan's rate as feed-forward);
 * pitch -> elevator: the trim elevator at the airspeed as feed-forward, PID on pitch with the
   pitch rate -- the pitch the plan asks for is the camera's aim, so it is tracked, not traded,
-  except that above the angle-of-attack limit the nose comes down by the excess (protection);
+  except that above the angle-of-attack limit the nose comes down by the excess (protection)
+  and, with ``load_factor_per_va2`` set (the lift at the limit over the weight, per Va^2), the
+  pitch asked for rises no faster than that lift can turn the flight path,
+  ``q = g (n_max - cos phi) / Va`` (a pull-up out of a dive would otherwise overshoot the
+  limit: the protection acts only once it is passed);
 * sideslip -> rudder: PI holding zero sideslip (coordination: the rudder's yaw moment turns
   the nose into the relative wind), plus a yaw-rate damper around the plan's yaw rate;
 * total energy -> throttle: the trim throttle at the commanded airspeed, the thrust a climb at
@@ -161,6 +165,8 @@ class InnerLoop:
     pitch_max: float = math.radians(30.0)
     alpha_max: float = math.radians(12.0)       # ... and the angle of attack below this
     airspeed_min: float = 0.0                   # speed protection (0: none), see command
+    #: the load factor the lift gives at ``alpha_max`` per Va^2 [s^2/m^2] (0: no pull-up limit)
+    load_factor_per_va2: float = 0.0
     _i: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -171,6 +177,7 @@ class InnerLoop:
     def reset(self) -> None:
         self._i = np.zeros(4)    # integrators: roll, pitch, sideslip, airspeed
         self._roll: float | None = None   # slewed roll setpoint
+        self._pitch: float | None = None  # pitch setpoint, its nose-up rate limited
 
     def command(self, sp: Setpoint, x_air: np.ndarray, dt: float) -> np.ndarray:
         """Surface and throttle commands for the air-relative state ``x_air`` (12,)."""
@@ -187,6 +194,14 @@ class InnerLoop:
         # angle-of-attack protection: above the limit the nose comes down by the excess
         alpha = math.atan2(w, u)
         pitch = max(-self.pitch_max, min(self.pitch_max, sp.pitch))
+        if self.load_factor_per_va2 > 0.0:
+            # pull-up protection: the nose comes up no faster than the lift at alpha_max can
+            # turn the flight path, q = g (n_max - cos phi) / Va
+            q_up = max(self.gravity * (self.load_factor_per_va2 * Va * Va - math.cos(phi)) / Va,
+                       math.radians(2.0))
+            prev_p = theta if self._pitch is None else self._pitch
+            pitch = min(pitch, prev_p + q_up * dt)
+            self._pitch = pitch
         pitch -= 2.0 * max(alpha - self.alpha_max, 0.0)
         # speed protection: the airspeed held is at least 1 m/s above the envelope's slowest,
         # and below the slowest a plan flies (0.5 m/s above it) the nose comes down 6 deg per
