@@ -29,7 +29,7 @@ planner:
   # Turn-back planning (as the ops-* scenarios): at 20 m/s or more and without flat turns the
   # aircraft must fly past the target and turn back; a fixed 16-s horizon whose first 8 nodes
   # are half as long plans the turn-backs, where eq. 27 shortens the horizon near the target
-  # (README, "Plants, wind and the inner loop": +0.07..0.10 in view on this envelope).
+  # (README, "Turn-back planning for a wing": +0.07..0.10 in view on this envelope).
   horizon: {kind: fixed, fixed_s: 16}
   mpc: {nodes: 20, fine_nodes: 8}
   baseline:
