@@ -159,8 +159,9 @@ def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState
     # a weak engine loses speed in a pull-up faster than the throttle restores it: speed
     # protection at the envelope's slowest speed (the next plan must start inside it)
     x0 = plant.start(build_initial_state(initial))
-    return BuiltPlant(plant, _inner_loop(response, plant.params, envelope, plant.lift, gains,
-                                         envelope.airspeed_min), plant.params, envelope, x0)
+    loop = _inner_loop(response, plant.params, envelope, plant.lift_curve(), gains,
+                       envelope.airspeed_min)
+    return BuiltPlant(plant, loop, plant.params, envelope, x0)
 
 
 def _outside(envelope: Envelope, initial: InitialState, name: str) -> str | None:
