@@ -394,3 +394,33 @@ def test_planners_of_one_shape_share_what_is_compiled_in(parts):
     c = _planner(parts, settings(nodes=8, max_solve_time_s=2.0))
     assert c.tr.variants[0]["hess_l"] is not a.tr.variants[0]["hess_l"]
     assert c.tr.nw == 8 * 18
+
+
+def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
+    """With an airframe's lift curve the NLP has one row per sub-step that caps the planned
+    normal force at the lift at the angle-of-attack limit; a hard turn at low airspeed is
+    planned within it (the paper's rigid body has no such rows)."""
+    from dataclasses import replace
+
+    from boresight.plant.aerosonde import AerodynamicPlant
+
+    params = AircraftParams.aerosonde()
+    env = Envelope(airspeed_min=20.0, alpha_max=math.radians(15.0), fy_max=3.0)
+    cam = Camera(Mount.degrees(90.0), fov=math.radians(60.0), max_range=600.0)
+    k0, k1 = AerodynamicPlant(params).lift_curve()
+    s = settings(recapture=False, max_solve_time_s=5.0)
+    s = replace(s, transcription=replace(s.transcription, lift=(k0, k1)))
+    pl = MPCPlanner(params, env, cam, s, FixedHorizon(10.0))
+    M = pl.tr.M
+    assert pl.tr.g_block == 12 + 9 * (M - 1) + 4 + M and _planner(
+        (params, env, cam)).tr.g_block == 12 + 9 * (M - 1) + 4
+    np.testing.assert_array_equal(pl.tr.lbg[pl.tr.g_block - M:pl.tr.g_block], 0.0)
+    x0 = initial_state(north=0.0, east=0.0, altitude=200.0, airspeed=21.0, heading=0.0)
+    tgt = Straight(-60.0, 120.0, 5.0, math.pi).state(0.0)      # behind and to the right
+    plan = pl.plan(0.0, x0, tgt)
+    assert not plan.stats.fallback
+    X, fz = plan.predicted_states[1:], plan.controls[:, 2]        # node ends, node forces
+    a = env.alpha_max - s.transcription.margin_angle
+    cap = (k0 + k1 * a) * math.cos(a) * np.sum(X[:, 3:6] ** 2, axis=1)
+    assert np.all(-fz <= cap + 0.5)                  # within the solver's tolerance [N]
+    assert np.max(-fz / cap) > 0.9                   # and the turn does use the wing

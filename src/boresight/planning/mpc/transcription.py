@@ -18,13 +18,14 @@ largest excess on the plant's own grid.
 *parameter* (layout :data:`PARAMETERS`): the node length ``dt``, the camera mount, field of view
 and range, the objective method (a 1..2 blend selector), every weight, ``tau``, the alpha/beta
 limits, the steady wind of the air-relative model (eq. 1 with ``+ wind``: the state's body
-velocity is relative to the air), an airframe's lift curve (a penalty holding the planned normal
-force to the lift at the planned angle of attack; weight 0 for the paper's rigid body) and, per
+velocity is relative to the air), an airframe's lift curve (:mod:`.lift`: a penalty holding the
+planned normal force to the lift at the planned angle of attack, weight 0 for the paper's rigid
+body, and a row per sub-step capping it at the lift at the angle-of-attack limit) and, per
 node (:data:`NODE_PARAMETERS`), the predicted target -- its position at the node's start and
 velocity over the node, whatever predicted it (:mod:`boresight.planning.mpc.recapture`) -- the
 reward's sharpness and, while the target is lost, the sigma points of its predicted
-distribution. Only the aircraft (mass, inertia), ``nodes``, ``substeps`` and ``node_growth``
-are compiled in.
+distribution. Only the aircraft (mass, inertia), ``nodes``, ``substeps``, ``node_growth`` and
+whether there are lift rows (an airframe's planner only) are compiled in.
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ from boresight.planning.mpc.layout import (
     NodeTargets,
     input_scale,
 )
+from boresight.planning.mpc.lift import lift_capacity, lift_defect
 from boresight.planning.mpc.settings import MPCSettings
 
 __all__ = ["Transcription"]
@@ -90,15 +92,19 @@ class Transcription:
         N, M = self.N, self.M
         self.nw = 18 * N
         self.np = NG + NK * N
-        self.g_block = 12 + _N_INTERIOR * (M - 1) + _N_END
+        # an airframe's lift caps the planned normal force: one row per sub-step
+        self.n_lift = M if ts.lift is not None else 0
+        self.g_block = 12 + _N_INTERIOR * (M - 1) + _N_END + self.n_lift
         key = (params, N, M, ts.node_growth, ts.fine_nodes, ts.fine_split, compiler_key(),
-               settings.recapture.enabled, settings.solver.jit, settings.solver.jit_flags)
+               settings.recapture.enabled, settings.solver.jit, settings.solver.jit_flags,
+               self.n_lift)
         built, made = built_once(key, lambda: self._functions(on_build))
         self.integrate, self.step, self.variants, compiled, self.codegen_error = built
         self.compiled_now = made and compiled
         (lbi, ubi), (lbe, ube) = self.envelope_bounds(True), self.envelope_bounds(False)
-        self.lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe]), N)
-        self.ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube]), N)
+        lbl, ubl = np.zeros(self.n_lift), np.full(self.n_lift, np.inf)
+        self.lbg = np.tile(np.concatenate([np.zeros(12), np.tile(lbi, M - 1), lbe, lbl]), N)
+        self.ubg = np.tile(np.concatenate([np.zeros(12), np.tile(ubi, M - 1), ube, ubl]), N)
         lbz, ubz = self._state_bounds()
         self.lbw = np.tile(np.concatenate([lbz, self.u_bounds(-1) / self.u_scale]), N)
         self.ubw = np.tile(np.concatenate([ubz, self.u_bounds(+1) / self.u_scale]), N)
@@ -182,10 +188,10 @@ class Transcription:
         (:data:`NODE_PARAMETERS`: the target's predicted position and velocity, tau, the
         recapture weight rho and the sigma-point positions), the node's start time and length in
         units of ``dt``, and a 0/1 flag for the last node. Outputs: ``[defect (12); envelope
-        rows at every sub-step]`` and the node's cost (running reward and penalties,
-        input-change penalty, terminal terms on the last node and, in the ``recap`` variant,
-        the recapture reward at the node end with the mean's tracking reward scaled by
-        ``1 - rho``).
+        rows at every sub-step; an airframe's lift rows]`` and the node's cost (running reward
+        and penalties, input-change penalty, terminal terms on the last node and, in the
+        ``recap`` variant, the recapture reward at the node end with the mean's tracking reward
+        scaled by ``1 - rho``).
         """
         M = self.M
         xs, us = ca.DM(X_SCALE), ca.DM(self.u_scale)
@@ -219,7 +225,8 @@ class Transcription:
             return ca.vertcat(k("tg_n") + k("tg_vn") * (tj - t0),
                               k("tg_e") + k("tg_ve") * (tj - t0), g("tg_d"))
 
-        rows, cost = [], g("w_du") * ca.sumsqr(v - vp)
+        rows, lift_rows, cost = [], [], g("w_du") * ca.sumsqr(v - vp)
+        unit = float(self.u_scale[2]) / 8.0
         for j in range(M):
             xk = rk4_step(xk, uk, self.params, h, wind)
             xe = z * xs if j == M - 1 else xk
@@ -228,8 +235,10 @@ class Transcription:
                                  k("tau") + g("tau_rate") * (tj - t0))
             cost = cost - h * ((1.0 - rho) * tr + sh) + h * g("w_rates") * ca.sumsqr(xe[9:12]) \
                 + h * g("w_vw") * (xe[4] ** 2 + g("c_w") * xe[5] ** 2) \
-                + h * g("w_lift") * self._lift_defect(xe, uk, P, float(self.u_scale[2]) / 8.0) ** 2
+                + h * g("w_lift") * lift_defect(xe, uk, P, unit) ** 2
             rows.append(self.envelope_rows(xe, P, interior=j < M - 1))
+            if self.n_lift:
+                lift_rows.append(lift_capacity(xe, uk, P, unit))
         xN = z * xs
         # recapture: expected visibility over the sigma points at the node end (§VI)
         exp_vis = 0
@@ -245,20 +254,10 @@ class Transcription:
             -wt.terminal_cos_xi * cos_xi_state(xN, p_tN, mount)
             + wt.terminal_range * range_penalty(slant_range(xN, p_tN), soft_range(rmax))
             + wt.terminal_offset * footprint_offset_sq(xN, p_tN, mount, fov))
-        gv = ca.vertcat(z - xk / xs, *rows)   # shooting defect (scaled), then envelope rows
+        # shooting defect (scaled), envelope rows, the lift rows of an airframe
+        gv = ca.vertcat(z - xk / xs, *rows, *lift_rows)
         return ca.Function("mpc_rnode" if recap else "mpc_node", [y, P, Pk, t_start, t_len, last],
                            [gv, cost])
-
-    @staticmethod
-    def _lift_defect(x: Any, u: Any, P: Any, unit: float) -> Any:
-        """Planned normal force against the airframe's lift at the planned angle of attack,
-        in units of ``unit`` (1/8 of the normal-force scale: 50 N for the Aerosonde):
-        ``(fz + (k0 + k1 alpha) Va^2 cos alpha) / unit`` (zero weight for the paper's rigid
-        body)."""
-        alpha = ca.atan2(x[5], x[3])
-        va2 = x[3] ** 2 + x[4] ** 2 + x[5] ** 2
-        lift = (P[INDEX["lift_k0"]] + P[INDEX["lift_k1"]] * alpha) * va2
-        return (u[2] + lift * ca.cos(alpha)) / unit
 
     def node_times(self) -> tuple[np.ndarray, np.ndarray]:
         """Node start times and lengths in units of ``dt = T_hor / N`` (they sum to N): the
