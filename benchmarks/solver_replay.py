@@ -5,14 +5,17 @@ option variants and compare time, iterations and objective. Single thread; write
 
     python benchmarks/solver_replay.py [--scenario paper-sine] [--set KEY=VALUE] [--out FILE]
 
-Variants: the planner's own options; IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of
-MUMPS; MUMPS orderings and scaling; the adaptive barrier update. Every variant solves the
-identical problems from the identical starts.
+Each recorded NLP is solved again on the NLP variant (tracking or recapture) that solved it,
+after two untimed solves per option variant. Option variants: the planner's own options;
+IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of MUMPS; MUMPS orderings and scaling;
+the adaptive barrier update. Every variant solves the identical problems from the identical
+starts.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -54,20 +57,24 @@ def main(argv: list[str] | None = None) -> int:
                     default=Path(__file__).parent / "results" / "solver_replay.json")
     a = ap.parse_args(argv)
 
-    built: dict[str, tuple] = {}
+    # each warm solver's problem and options, by the solver object: the planner has one NLP
+    # variant for tracking and one for recapture, and their solvers share names
+    built: dict[int, tuple] = {}
     nlpsol = ca.nlpsol
 
-    def capture(name, plugin, nlp, opts):   # keep each solver's problem and options
-        built[name] = (nlp, dict(opts))
-        return nlpsol(name, plugin, nlp, opts)
+    def capture(name, plugin, nlp, opts):
+        solver = nlpsol(name, plugin, nlp, opts)
+        if name == "mpc_warm":
+            built[id(solver)] = (solver, nlp, dict(opts))
+        return solver
 
     records = []
     solve = mpc_solver.solve
 
     def record(solver, tr, w0, p, lam_x=None, lam_g=None, bounds=None, *args, **kwargs):
-        if solver.name() == "mpc_warm":
+        if id(solver) in built:
             b = bounds if bounds is not None else Bounds(tr.lbw, tr.ubw, tr.lbg, tr.ubg)
-            records.append((w0.copy(), p.copy(), lam_x.copy(), lam_g.copy(), b))
+            records.append((id(solver), w0.copy(), p.copy(), lam_x.copy(), lam_g.copy(), b))
         return solve(solver, tr, w0, p, lam_x, lam_g, bounds, *args, **kwargs)
 
     mpc_solver.ca.nlpsol, mpc_planner.solve = capture, record
@@ -76,12 +83,18 @@ def main(argv: list[str] | None = None) -> int:
         simulate(setup)
     finally:
         mpc_solver.ca.nlpsol, mpc_planner.solve = nlpsol, solve
-    nlp, opts = built["mpc_warm"]
+    for _, _, opts in built.values():   # the run's last deadline has passed: no deadline here
+        opts["iteration_callback"].reset(math.inf)
     results = {}
     for label, extra in VARIANTS.items():
-        solver = nlpsol(f"replay{len(results)}", "ipopt", nlp, {**opts, **extra})
+        solvers = {key: nlpsol(f"replay{len(results)}_{i}", "ipopt", nlp, {**opts, **extra})
+                   for i, (key, (_, nlp, opts)) in enumerate(built.items())}
+        for key, w0, p, lx, lg, b in records[:2]:   # untimed: the first calls' set-up
+            solvers[key](x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg,
+                         lam_x0=lx, lam_g0=lg)
         ms, its, fs, ok = [], [], [], 0
-        for w0, p, lx, lg, b in records:
+        for key, w0, p, lx, lg, b in records:
+            solver = solvers[key]
             t0 = time.perf_counter()
             r = solver(x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg,
                        lam_x0=lx, lam_g0=lg)
