@@ -62,7 +62,7 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
     changes = {"nodes": 30, "substeps": 4, "tau": 0.05, "tau_uncertainty": 0.5,
                "tau_rate_per_s": 0.01, "max_iter": 20, "max_solve_time_s": 1.0,
                "deadline_fraction": 0.5, "fine_nodes": 4, "recapture": False, "jit": False,
-               "target_path": "forecast", "recovery_s": 4.0}
+               "target_path": "forecast", "recovery_s": 4.0, "lift_cap": True}
     assert set(changes) == set(MPCSpec.model_fields)
     for name, value in changes.items():
         got = build_mpc_settings(MPCSpec(**{name: value}), ObjectiveSpec())
@@ -74,6 +74,7 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                               ObjectiveSpec()).recapture.path == "forecast"
     assert build_mpc_settings(MPCSpec(recovery_s=4.0),
                               ObjectiveSpec()).transcription.recovery_s == 4.0
+    assert build_mpc_settings(MPCSpec(lift_cap=True), ObjectiveSpec()).transcription.lift_cap
 
 
 def test_sensor_block_builds_the_detector_it_describes():

@@ -397,9 +397,9 @@ def test_planners_of_one_shape_share_what_is_compiled_in(parts):
 
 
 def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
-    """With an airframe's lift curve the NLP has one row per sub-step that caps the planned
-    normal force at the lift at the angle-of-attack limit; a hard turn at low airspeed is
-    planned within it (the paper's rigid body has no such rows)."""
+    """With an airframe's lift curve and ``lift_cap`` the NLP has one row per sub-step that
+    caps the planned normal force at the lift at the angle-of-attack limit; a hard turn at low
+    airspeed is planned within it (the paper's rigid body has no such rows)."""
     from dataclasses import replace
 
     from boresight.plant.aerosonde import AerodynamicPlant
@@ -409,11 +409,17 @@ def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
     cam = Camera(Mount.degrees(90.0), fov=math.radians(60.0), max_range=600.0)
     k0, k1 = AerodynamicPlant(params).lift_curve()
     s = settings(recapture=False, max_solve_time_s=5.0)
-    s = replace(s, transcription=replace(s.transcription, lift=(k0, k1)))
+    s = replace(s, transcription=replace(s.transcription, lift=(k0, k1), lift_cap=True))
     pl = MPCPlanner(params, env, cam, s, FixedHorizon(10.0))
     M = pl.tr.M
     assert pl.tr.g_block == 12 + 9 * (M - 1) + 4 + M and _planner(
         (params, env, cam)).tr.g_block == 12 + 9 * (M - 1) + 4
+    from boresight.config import load_scenario
+    from boresight.sim.build import build_setup
+
+    for name, rows in (("aero-side", True), ("aero-sine", False)):   # the built-ins' choice
+        tr = build_setup(load_scenario(name, ["planner.mpc.jit=false"])).planner.tr
+        assert tr.n_lift == (tr.M if rows else 0), name
     np.testing.assert_array_equal(pl.tr.lbg[pl.tr.g_block - M:pl.tr.g_block], 0.0)
     x0 = initial_state(north=0.0, east=0.0, altitude=200.0, airspeed=21.0, heading=0.0)
     tgt = Straight(-60.0, 120.0, 5.0, math.pi).state(0.0)      # behind and to the right

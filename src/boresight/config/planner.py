@@ -78,6 +78,10 @@ class MPCSpec(Spec):
                               description="A replan that starts beyond an envelope limit (a "
                               "gust, an overshoot) may be that far out at first, less and less "
                               "until this many seconds into the horizon.")
+    lift_cap: bool = Field(default(TranscriptionSettings, "lift_cap"), description="On an "
+                           "airframe with a lift curve, cap the planned normal force at the lift "
+                           "at the angle-of-attack limit (a constraint; the lift penalty alone "
+                           "only pulls the planned force toward the lift).")
     tau: float = Field(default(RewardSettings, "tau"), gt=0, le=1, description="Sharpness of "
                        "the smooth visibility 0.5 (1 + tanh((cos xi - cos(mu/2)) / tau)) at "
                        "the start of the horizon.")
@@ -144,7 +148,8 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
     rep = dataclasses.replace
     return MPCSettings(
         transcription=rep(TranscriptionSettings(), nodes=spec.nodes, substeps=spec.substeps,
-                          fine_nodes=spec.fine_nodes, recovery_s=spec.recovery_s, lift=lift),
+                          fine_nodes=spec.fine_nodes, recovery_s=spec.recovery_s, lift=lift,
+                          lift_cap=spec.lift_cap),
         objective=build_objective(objective),
         reward=rep(RewardSettings(), tau=spec.tau, tau_rate=spec.tau_rate_per_s,
                    tau_uncertainty=spec.tau_uncertainty),

@@ -30,6 +30,10 @@ planner:
     mode: orbit
     direction: right
     airspeed_mps: 22
+  # the planned normal force capped at the wing's lift at the angle-of-attack limit: the plan
+  # never pulls harder than the wing can, which in 10 m/s of wind keeps the orbit
+  # (README, "Plants, wind and the inner loop")
+  mpc: {lift_cap: true}
 objective:
   method: 1
 plant:

@@ -39,6 +39,8 @@ class TranscriptionSettings:
         alpha) Va^2``, and the weight that holds the planned normal force to it (an airframe
         with aerodynamics flies the angle of attack its lift needs; the paper's rigid body has
         no lift curve: None).
+    lift_cap : with a lift curve, cap the planned normal force at the lift at the
+        angle-of-attack limit (a constraint row per sub-step, :mod:`.lift`).
     """
 
     nodes: int = 20
@@ -57,6 +59,7 @@ class TranscriptionSettings:
     w_vw: float = 0.01
     lift: tuple[float, float] | None = None
     w_lift: float = 1.0
+    lift_cap: bool = False
 
 
 @dataclass(frozen=True)

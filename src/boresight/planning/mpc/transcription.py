@@ -20,12 +20,12 @@ and range, the objective method (a 1..2 blend selector), every weight, ``tau``, 
 limits, the steady wind of the air-relative model (eq. 1 with ``+ wind``: the state's body
 velocity is relative to the air), an airframe's lift curve (:mod:`.lift`: a penalty holding the
 planned normal force to the lift at the planned angle of attack, weight 0 for the paper's rigid
-body, and a row per sub-step capping it at the lift at the angle-of-attack limit) and, per
-node (:data:`NODE_PARAMETERS`), the predicted target -- its position at the node's start and
-velocity over the node, whatever predicted it (:mod:`boresight.planning.mpc.recapture`) -- the
-reward's sharpness and, while the target is lost, the sigma points of its predicted
+body, and optionally a row per sub-step capping it at the lift at the angle-of-attack limit)
+and, per node (:data:`NODE_PARAMETERS`), the predicted target -- its position at the node's
+start and velocity over the node, whatever predicted it (:mod:`boresight.planning.mpc.recapture`)
+-- the reward's sharpness and, while the target is lost, the sigma points of its predicted
 distribution. Only the aircraft (mass, inertia), ``nodes``, ``substeps``, ``node_growth`` and
-whether there are lift rows (an airframe's planner only) are compiled in.
+whether there are lift rows are compiled in.
 """
 
 from __future__ import annotations
@@ -92,8 +92,8 @@ class Transcription:
         N, M = self.N, self.M
         self.nw = 18 * N
         self.np = NG + NK * N
-        # an airframe's lift caps the planned normal force: one row per sub-step
-        self.n_lift = M if ts.lift is not None else 0
+        # an airframe's lift may cap the planned normal force: one row per sub-step
+        self.n_lift = M if ts.lift is not None and ts.lift_cap else 0
         self.g_block = 12 + _N_INTERIOR * (M - 1) + _N_END + self.n_lift
         key = (params, N, M, ts.node_growth, ts.fine_nodes, ts.fine_split, compiler_key(),
                settings.recapture.enabled, settings.solver.jit, settings.solver.jit_flags,
