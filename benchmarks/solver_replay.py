@@ -6,10 +6,12 @@ option variants and compare time, iterations and objective. Single thread; write
     python benchmarks/solver_replay.py [--scenario paper-sine] [--set KEY=VALUE] [--out FILE]
 
 Each recorded NLP is solved again on the NLP variant (tracking or recapture) that solved it,
-after two untimed solves per option variant. Option variants: the planner's own options;
+by every option variant in turn (so a drift of the machine's speed slows all alike), after two
+untimed rounds. Option variants: the planner's own options;
 IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of MUMPS; MUMPS orderings and scaling;
-the adaptive barrier update. Every variant solves the identical problems from the identical
-starts.
+the adaptive barrier update; no check of each step. Every variant solves the identical
+problems from the identical starts; each reports how far its solutions (scaled variables) are
+from the planner's options'.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ VARIANTS = {
     "MUMPS AMD ordering": {"ipopt.mumps_pivot_order": 0},
     "MUMPS QAMD ordering": {"ipopt.mumps_pivot_order": 6},
     "adaptive barrier update": {"ipopt.mu_strategy": "adaptive"},
+    "no check of each step (fast_step_computation)": {"ipopt.fast_step_computation": "yes"},
 }
 
 
@@ -85,34 +88,44 @@ def main(argv: list[str] | None = None) -> int:
         mpc_solver.ca.nlpsol, mpc_planner.solve = nlpsol, solve
     for _, _, opts in built.values():   # the run's last deadline has passed: no deadline here
         opts["iteration_callback"].reset(math.inf)
-    results = {}
-    for label, extra in VARIANTS.items():
-        solvers = {key: nlpsol(f"replay{len(results)}_{i}", "ipopt", nlp, {**opts, **extra})
-                   for i, (key, (_, nlp, opts)) in enumerate(built.items())}
-        for key, w0, p, lx, lg, b in records[:2]:   # untimed: the first calls' set-up
-            solvers[key](x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg,
-                         lam_x0=lx, lam_g0=lg)
-        ms, its, fs, ok = [], [], [], 0
-        for key, w0, p, lx, lg, b in records:
-            solver = solvers[key]
+    # every variant's solvers, then the records round-robin over the variants, so that a
+    # machine whose speed drifts during the replay slows every variant alike
+    solvers = {label: {key: nlpsol(f"replay{j}_{i}", "ipopt", nlp, {**opts, **extra})
+                       for i, (key, (_, nlp, opts)) in enumerate(built.items())}
+               for j, (label, extra) in enumerate(VARIANTS.items())}
+    out = {label: {"ms": [], "its": [], "f": [], "x": [], "ok": 0} for label in VARIANTS}
+    for n, (key, w0, p, lx, lg, b) in enumerate(records[:2] + records):
+        for label in VARIANTS:
+            solver = solvers[label][key]
             t0 = time.perf_counter()
             r = solver(x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg,
                        lam_x0=lx, lam_g0=lg)
-            ms.append(1e3 * (time.perf_counter() - t0))
-            st = solver.stats()
-            its.append(st["iter_count"])
-            fs.append(float(r["f"]))
-            ok += st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        ms_a, its_a = np.array(ms), np.array(its)
-        results[label] = {"nlps": len(ms), "converged": ok, "median_ms": float(np.median(ms_a)),
+            ms = 1e3 * (time.perf_counter() - t0)
+            if n < 2:                   # untimed: the first calls' set-up
+                continue
+            st, o = solver.stats(), out[label]
+            o["ms"].append(ms)
+            o["its"].append(st["iter_count"])
+            o["f"].append(float(r["f"]))
+            o["x"].append(np.asarray(r["x"]).ravel())
+            o["ok"] += st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    ref = out[next(iter(VARIANTS))]["x"]    # the planner's own options
+    results: dict[str, dict] = {}
+    for label, o in out.items():
+        ms_a, its_a = np.array(o["ms"]), np.array(o["its"])
+        dx = max(float(np.max(np.abs(x - x0))) for x, x0 in zip(o["x"], ref, strict=True))
+        results[label] = {"nlps": len(ms_a), "converged": o["ok"],
+                          "median_ms": float(np.median(ms_a)),
                           "p95_ms": float(np.percentile(ms_a, 95)),
                           "iterations_mean": float(its_a.mean()),
                           "ms_per_iteration": float(ms_a.sum() / max(its_a.sum(), 1)),
-                          "objective_mean": float(np.mean(fs))}
+                          "objective_mean": float(np.mean(o["f"])),
+                          "max_solution_difference": dx}
         r = results[label]
         print(f"{label:40s} {r['nlps']} NLPs, {r['converged']} converged: median "
               f"{r['median_ms']:.1f} ms, p95 {r['p95_ms']:.1f} ms, {r['iterations_mean']:.1f} "
-              f"iterations x {r['ms_per_iteration']:.2f} ms, objective {r['objective_mean']:.3f}")
+              f"iterations x {r['ms_per_iteration']:.2f} ms, objective {r['objective_mean']:.3f}, "
+              f"solutions within {dx:.1e} of the planner's")
     write_json_atomic(a.out, {"benchmark": "solver_replay", "boresight_version": __version__,
                               "scenario": a.scenario, "overrides": a.overrides,
                               "variants": results})
