@@ -28,8 +28,10 @@ def test_solver_replay_records_and_replays_the_planners_warm_nlps(tmp_path):
     own = variants["planner options (exact Hessian, MUMPS unscaled)"]
     assert own["nlps"] >= 4 and own["converged"] == own["nlps"]
     assert own["iterations_mean"] >= 1.0 and own["median_ms"] > 0.0
-    # every variant solved the same recorded problems
+    # every variant solved the same recorded problems; a MUMPS ordering finds the same optima
     assert {v["nlps"] for v in variants.values()} == {own["nlps"]}
+    assert own["max_solution_difference"] == 0.0
+    assert variants["MUMPS AMD ordering"]["max_solution_difference"] < 1e-6
 
 
 def test_run_wall_splits_a_run_into_its_parts(tmp_path):
