@@ -11,8 +11,8 @@ figures do not depend on the machine's load). The aerosonde flies with the envel
 (airspeed 20-32 m/s, angle of attack up to 15 deg, side force up to 3 N: coordinated
 turns), and so does the rigid body it is compared with; on that envelope a down-looking camera
 flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``), a side camera
-caps the planned normal force at the wing's lift as ``aero-side`` does (``SIDE_LIFT_CAP``;
-no effect on the rigid body); ``--set`` overrides come last (they win over all).
+on an airframe caps the planned normal force at the wing's lift as ``aero-side`` does
+(``SIDE_LIFT_CAP``); ``--set`` overrides come last (they win over all).
 ``--paper-envelope`` flies the rigid body with the paper's (15 m/s) as well.
 """
 
@@ -56,7 +56,7 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
         ov += AIRFRAME_ENVELOPE
         if load_scenario(scenario).camera.elevation_deg > 45.0:   # a down-looking camera
             ov += TURN_BACK
-        else:
+        elif plant != "rigid-body":
             ov += SIDE_LIFT_CAP
     ov += list(extra)
     m = run_scenario(scenario, ov).metrics

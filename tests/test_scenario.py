@@ -66,6 +66,8 @@ BAD = [
      "target.path"),
     ("agile bounds", "name: x\ntarget: {kind: agile, speed_min_mps: 9, speed_max_mps: 3}\n",
      "speed_min_mps must not exceed"),
+    ("lift cap without a wing", "name: x\nplanner: {kind: mpc, mpc: {lift_cap: true}}\n",
+     "planner.mpc.lift_cap caps the planned normal force"),
 ]
 
 

@@ -92,6 +92,10 @@ class Scenario(Spec):
         why = check_jsbsim(self.plant, self.aircraft.mass_kg)
         if why is not None:
             raise ValueError(why)
+        if self.planner.mpc.lift_cap and self.plant.kind == "rigid-body":
+            raise ValueError("planner.mpc.lift_cap caps the planned normal force at a wing's "
+                             "lift: it needs plant.kind aerosonde or jsbsim (the rigid body "
+                             "has no lift curve)")
         if self.plant.kind == "jsbsim":   # its own envelope is known when it is built
             return self
         env = self.aircraft.envelope
