@@ -38,7 +38,8 @@ def lift_capacity(x: Any, u: Any, P: Any, unit: float) -> Any:
     Va^2) / unit >= 0`` at the planner's angle-of-attack limit ``a`` (the envelope's less the
     margin, from the ``tan_alpha_max`` parameter). The penalty only pulls the planned force
     toward the lift; this row forbids a plan -- a turn or a pull-up -- that needs more lift
-    than the wing gives at its limit at the planned airspeed: the same bound the inner loop's
-    pull-up limit applies (:mod:`boresight.planning.inner_loop`)."""
+    than the wing gives at its limit at the planned airspeed: the bound the inner loop's
+    pull-up limit applies (:mod:`boresight.planning.inner_loop`), there at the envelope's own
+    limit and without the ``cos a`` (a little looser than this row)."""
     a = ca.atan(P[INDEX["tan_alpha_max"]])
     return (u[2] + (P[INDEX["lift_k0"]] + P[INDEX["lift_k1"]] * a) * ca.cos(a) * _va2(x)) / unit
