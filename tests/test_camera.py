@@ -198,3 +198,41 @@ def test_numeric_projection_has_the_bits_of_the_component_formula():
             assert np.all(np.isnan(want))
         else:
             assert np.array_equal(np.asarray(got), want.reshape(np.shape(got)), equal_nan=True)
+
+
+def test_one_pose_is_compiled_with_the_numbers_of_the_batched_numpy_path():
+    """camera_native evaluates one pose and a few targets: the same pixels (bit for bit), the
+    same off-axis angle and range (to rounding) and visibility as numpy's batched path, which
+    takes everything else (batched poses, many targets)."""
+    from boresight import camera_native
+
+    rng = np.random.default_rng(11)
+    for k in range(300):
+        m = Mount(rng.uniform(0.2, 2.9), rng.uniform(-1.5, 1.5) * (k % 2))
+        p = np.r_[rng.normal(0.0, 100.0, 2), -rng.uniform(50.0, 400.0)]
+        att = rng.normal(0.0, 0.4, 3)
+        n = int(rng.integers(1, 12))
+        tg = np.vstack([rng.normal(0.0, 200.0, (2, n)), np.zeros(n)])
+        fast = camera_native.frame(p, att, tg, m, 800.0, 640.0, 480.0)
+        assert fast is not None and fast.shape == (5, n)
+        P, A = np.repeat(p[:, None], n, 1), np.repeat(att[:, None], n, 1)   # numpy's path
+        want_uv = project_to_pixels(P, A, tg, m, 800.0, 640.0, 480.0)
+        got_uv = project_to_pixels(p, att, tg, m, 800.0, 640.0, 480.0)
+        assert np.array_equal(got_uv, want_uv, equal_nan=True)
+        assert np.array_equal(np.isnan(want_uv[0]), fast[2] <= 1e-9)
+        np.testing.assert_allclose(off_axis_angle(p, att, tg, m), off_axis_angle(P, A, tg, m),
+                                   rtol=0.0, atol=1e-14)
+        np.testing.assert_allclose(fast[4], np.linalg.norm(tg - p[:, None], axis=0),
+                                   rtol=1e-15)
+        cam = Camera(m, fov=math.radians(60.0), max_range=300.0)
+        assert np.array_equal(cam.sees(p, att, tg), in_view(P, A, tg, m, fov=cam.fov,
+                                                               max_range=300.0))
+        one = tg[:, 0]
+        assert off_axis_angle(p, att, one, m) == pytest.approx(float(fast[3, 0]), abs=0.0)
+        assert isinstance(cam.sees(p, att, one), bool)
+    # what is not one numeric pose with a few targets is left to numpy
+    assert camera_native.frame(P, A, tg, m) is None
+    assert camera_native.frame(p, att, np.zeros((3, camera_native.MAX_TARGETS + 1)), m) is None
+    import casadi as ca
+
+    assert camera_native.frame(ca.SX.sym("p", 3), att, tg, m) is None

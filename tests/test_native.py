@@ -104,3 +104,17 @@ def test_the_plant_flies_the_same_states_as_the_model_integrated_by_hand():
         xv = np.asarray(f(xv, u)).reshape(12)
     assert x.shape == (12,)
     assert np.array_equal(x, xv)
+
+
+def test_inputs_in_any_layout_of_the_same_numbers_are_taken_column_major():
+    """A matrix input is filled in the caller's shape (column-major, as CasADi stores it) or
+    from the flat column-major numbers; a column from a vector, a list or an (r, 1) array."""
+    m, v = ca.SX.sym("m", 2, 3), ca.SX.sym("v", 3)
+    f = ca.Function("test_layout", [m, v], [ca.mtimes(m, v)])
+    nf = native(f)
+    M, x = np.arange(6.0).reshape(2, 3), np.array([1.0, -2.0, 0.5])
+    want = M @ x
+    for a, b in [(M, x), (M.ravel(order="F"), x), (M, list(x)), (M, x[:, None])]:
+        assert np.array_equal(nf(a, b).ravel(), want)
+    with pytest.raises(ValueError):
+        nf(np.zeros((3, 3)), x)

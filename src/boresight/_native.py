@@ -144,17 +144,24 @@ class NativeFunction:
             arg = (ctypes.c_void_p * n_arg)(*[a.ctypes.data for a in ins])
             res = (ctypes.c_void_p * n_res)(*[a.ctypes.data for a in outs])
             keep = (arg, res, iw, w)
+            # views of the input buffers in the shape a caller passes (a vector for a column,
+            # the matrix in column-major order otherwise): filled without a copy per call
+            views = [a if c == 1 else a.reshape((r, c), order="F")
+                     for a, (r, c) in zip(ins, self._in, strict=True)]
             b = self._local.b = (ins, outs, (ctypes.addressof(arg), ctypes.addressof(res),
-                                             iw.ctypes.data, w.ctypes.data), keep)
-        return b[0], b[1], b[2]
+                                             iw.ctypes.data, w.ctypes.data), keep, views)
+        return b[0], b[1], b[2], b[4]
 
     def __call__(self, *args: Any) -> Any:
         if len(args) != len(self._in):
             raise TypeError(f"{self.function.name()} takes {len(self._in)} arguments, "
                             f"got {len(args)}")
-        ins, outs, ptrs = self._buffers()
-        for buf, a in zip(ins, args, strict=True):
-            buf[:] = np.ravel(np.asarray(a, dtype=float), order="F")
+        ins, outs, ptrs, views = self._buffers()
+        for buf, view, a in zip(ins, views, args, strict=True):
+            try:
+                view[...] = a
+            except ValueError:      # another layout of the same numbers (a flat matrix, ...)
+                buf[:] = np.ravel(np.asarray(a, dtype=float), order="F")
         if self._fn(*ptrs, 0) != 0:
             raise RuntimeError(f"{self.function.name()} failed")
         res = [o.reshape(shape, order="F").copy() for o, shape in zip(outs, self._out, strict=True)]

@@ -21,13 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from boresight._backend import cos, is_symbolic, matvec, sin, sqrt, vector
+from boresight._backend import atan2, cos, is_symbolic, matvec, sin, sqrt, vector
 from boresight.frames import R_bv, R_cg, R_gb
 
 __all__ = [
     "Mount", "Camera", "Pose", "optical_axis_body", "optical_axis_ned", "line_of_sight",
-    "cos_off_axis", "off_axis_angle", "in_view", "axis_ground_point", "ground_point",
-    "ground_point_batch", "ground_point_smooth", "project_to_pixels", "PoseErrorModel",
+    "cos_off_axis", "off_axis_angle", "off_axis_of", "in_view", "axis_ground_point", "ground_point",
+    "ground_point_batch", "ground_point_smooth", "project_to_pixels", "camera_coordinates",
+    "PoseErrorModel",
 ]
 
 
@@ -171,18 +172,31 @@ def off_axis_angle(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any,
     """Angle xi between the optical axis and the line of sight, eq. 15 [rad], in [0, pi].
 
     Computed as ``atan2(|a x l|, a . l)``, which equals eq. 15's ``acos(a . l)`` but keeps full
-    precision near 0 and pi. Numpy only (use :func:`cos_off_axis` in symbolic code).
+    precision near 0 and pi. Numeric (use :func:`cos_off_axis` in symbolic code; one pose and a
+    few targets are evaluated by the compiled :mod:`boresight.camera_native`, the same
+    arithmetic).
     """
+    fast = _native_frame(p_uav_ned, attitude, p_target_ned, mount)
+    if fast is not None:
+        xi = fast[3]
+        return float(xi[0]) if np.ndim(p_target_ned) == 1 else xi
     p_u = np.asarray(p_uav_ned, dtype=float)
     p_t = np.asarray(p_target_ned, dtype=float)
-    a = np.asarray(optical_axis_ned([np.asarray(v, dtype=float) for v in attitude], mount))
-    d = p_t - p_u
-    d = d / np.linalg.norm(d, axis=0)
-    dot = np.sum(a * d, axis=0)
-    cross = np.sqrt((a[1] * d[2] - a[2] * d[1]) ** 2 + (a[2] * d[0] - a[0] * d[2]) ** 2
-                    + (a[0] * d[1] - a[1] * d[0]) ** 2)
-    xi = np.arctan2(cross, dot)
+    a = optical_axis_ned([np.asarray(v, dtype=float) for v in attitude], mount)
+    xi = off_axis_of(a, [p_t[i] - p_u[i] for i in range(3)])
     return float(xi) if np.ndim(xi) == 0 else xi
+
+
+def off_axis_of(axis: Any, d: Sequence[Any]) -> Any:
+    """``xi = atan2(|a x l|, a . l)`` of the unit optical axis ``a`` and the line of sight
+    ``l = d / |d|`` (eqs. 10, 15) from the aircraft-to-target vector ``d`` (numpy or CasADi)."""
+    n = sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    ln = [d[i] / n for i in range(3)]
+    a = [axis[i] for i in range(3)]
+    dot = a[0] * ln[0] + a[1] * ln[1] + a[2] * ln[2]
+    cross = sqrt((a[1] * ln[2] - a[2] * ln[1]) ** 2 + (a[2] * ln[0] - a[0] * ln[2]) ** 2
+                 + (a[0] * ln[1] - a[1] * ln[0]) ** 2)
+    return atan2(cross, dot)
 
 
 def in_view(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any, mount: Mount, *,
@@ -192,8 +206,15 @@ def in_view(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any, mount: M
 
     The paper's eq. 11 has no range limit (``max_range=inf`` reproduces it); a real camera does.
     """
-    xi = off_axis_angle(p_uav_ned, attitude, p_target_ned, mount)
-    rng = np.linalg.norm(np.asarray(p_target_ned, float) - np.asarray(p_uav_ned, float), axis=0)
+    fast = _native_frame(p_uav_ned, attitude, p_target_ned, mount)
+    if fast is not None:
+        xi, rng = fast[3], fast[4]
+        if np.ndim(p_target_ned) == 1:
+            xi, rng = xi[0], rng[0]
+    else:
+        xi = off_axis_angle(p_uav_ned, attitude, p_target_ned, mount)
+        rng = np.linalg.norm(np.asarray(p_target_ned, float) - np.asarray(p_uav_ned, float),
+                             axis=0)
     s = (np.asarray(xi) <= fov / 2.0) & (rng <= max_range)
     return bool(s) if np.ndim(s) == 0 else s
 
@@ -260,14 +281,16 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     """
     symbolic = is_symbolic(p_uav_ned, p_target_ned, *[attitude[i] for i in range(3)])
     if not symbolic:
+        fast = _native_frame(p_uav_ned, attitude, p_target_ned, mount, focal_px, cx, cy)
+        if fast is not None:
+            behind = fast[2] <= 1e-9
+            if np.ndim(p_target_ned) == 1:
+                return None if behind[0] else fast[:2, 0].copy()
+            return np.where(behind, np.nan, fast[:2])
         p_uav_ned = np.asarray(p_uav_ned, dtype=float)
         p_target_ned = np.asarray(p_target_ned, dtype=float)
         attitude = [np.asarray(attitude[i], dtype=float) for i in range(3)]
-    d = [p_target_ned[i] - p_uav_ned[i] for i in range(3)]
-    # d_c = R_cg^T R_gb^T R_bv^T d; R_cg (eq. 9) is a constant permutation: camera (x, y, z) =
-    # gimbal (y, z, x)
-    d_b = _rotate_t(R_bv(attitude[0], attitude[1], attitude[2]), d)
-    x_c, y_c, z_c = _rotate_t(_R_CG, _rotate_t(_mount_matrix(mount), d_b))
+    x_c, y_c, z_c = camera_coordinates(p_uav_ned, attitude, p_target_ned, _mount_matrix(mount))
     if symbolic:
         return vector(cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c)
     behind = z_c <= 1e-9
@@ -278,6 +301,26 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     with np.errstate(divide="ignore", invalid="ignore"):
         uv = np.stack([cx + focal_px * x_c / z_c, cy + focal_px * y_c / z_c])
     return np.where(behind, np.nan, uv)
+
+
+def camera_coordinates(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any,
+                       mount_matrix: Any) -> list[Any]:
+    """The target in the camera frame, ``(x_c, y_c, z_c) = (R_bv R_gb R_cg)^T (p_t - p_uav)``
+    (eqs. 7-9; ``mount_matrix`` is eq. 8's ``R_gb``; R_cg is a constant permutation: camera
+    (x, y, z) = gimbal (y, z, x)). Numpy (batched) or CasADi."""
+    d = [p_target_ned[i] - p_uav_ned[i] for i in range(3)]
+    d_b = _rotate_t(R_bv(attitude[0], attitude[1], attitude[2]), d)
+    return _rotate_t(_R_CG, _rotate_t(mount_matrix, d_b))
+
+
+def _native_frame(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any, mount: Mount,
+                  focal_px: float = 1.0, cx: float = 0.0, cy: float = 0.0) -> np.ndarray | None:
+    """:func:`boresight.camera_native.frame` of one numeric pose and up to
+    ``camera_native.MAX_TARGETS`` targets, or None for anything else (batched poses, many
+    targets, symbolic input), which the numpy code evaluates."""
+    from boresight import camera_native
+
+    return camera_native.frame(p_uav_ned, attitude, p_target_ned, mount, focal_px, cx, cy)
 
 
 def _rotate_t(R: Any, v: list[Any]) -> list[Any]:
