@@ -255,7 +255,6 @@ class Envelope:
         """
         x = np.asarray(x, dtype=float).reshape(12, -1)
         va = np.sqrt(np.sum(x[3:6] ** 2, axis=0))
-        alt = -x[2]
         alpha = np.arctan2(x[5], x[3])
         beta = np.arcsin(np.clip(x[4] / np.maximum(va, 1e-9), -1.0, 1.0))
 
@@ -263,18 +262,17 @@ class Envelope:
             e = np.maximum(np.maximum(val - hi, lo - val), 0.0)
             return float(np.max(e)) if e.size else 0.0
 
+        # the state limits at once: rows (airspeed, roll, pitch, alpha, beta, p, q, r, altitude)
+        rows = np.vstack([va, x[6], x[7], alpha, beta, x[9], x[10], x[11], -x[2]])
+        lo, hi = self._state_limits()
+        e = np.maximum(np.maximum(rows - hi, lo - rows), 0.0)
+        worst = e.max(axis=1) if rows.shape[1] else np.zeros(len(rows))
         d = np.rad2deg
-        out = {
-            "airspeed_mps": over(va, self.airspeed_min, self.airspeed_max),
-            "roll_deg": d(over(x[6], -self.roll_max, self.roll_max)),
-            "pitch_deg": d(over(x[7], -self.pitch_max, self.pitch_max)),
-            "alpha_deg": d(over(alpha, self.alpha_min, self.alpha_max)),
-            "beta_deg": d(over(beta, -self.beta_max, self.beta_max)),
-            "p_degps": d(over(x[9], -self.p_max, self.p_max)),
-            "q_degps": d(over(x[10], -self.q_max, self.q_max)),
-            "r_degps": d(over(x[11], -self.r_max, self.r_max)),
-            "altitude_m": over(alt, self.altitude_min, self.altitude_max),
-        }
+        out = {"airspeed_mps": worst[0]}
+        for i, k in enumerate(("roll_deg", "pitch_deg", "alpha_deg", "beta_deg", "p_degps",
+                               "q_degps", "r_degps"), start=1):
+            out[k] = d(worst[i])
+        out["altitude_m"] = worst[8]
         if f_aero is not None:
             f = np.asarray(f_aero, dtype=float).reshape(3, -1)
             out["fx_N"] = over(f[0], self.fx_min, self.fx_max)
@@ -286,6 +284,14 @@ class Envelope:
             out["m_Nm"] = over(mb[1], -self.m_max, self.m_max)
             out["n_Nm"] = over(mb[2], -self.n_max, self.n_max)
         return {k: float(v) for k, v in out.items()}
+
+    def _state_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper limits of :meth:`excess`'s state rows, shape (9, 1) each."""
+        lo = [self.airspeed_min, -self.roll_max, -self.pitch_max, self.alpha_min,
+              -self.beta_max, -self.p_max, -self.q_max, -self.r_max, self.altitude_min]
+        hi = [self.airspeed_max, self.roll_max, self.pitch_max, self.alpha_max, self.beta_max,
+              self.p_max, self.q_max, self.r_max, self.altitude_max]
+        return np.array(lo)[:, None], np.array(hi)[:, None]
 
     def violations(self, x: np.ndarray, f_aero: np.ndarray | None = None,
                    m_body: np.ndarray | None = None, tol: float = 1e-9) -> dict[str, float]:

@@ -124,8 +124,8 @@ class Receding:
         Xn = np.empty_like(X)
         tol = 1e-6 * max(dt, 1e-3)
         inside, beyond = [], []               # (node, start state, control, length)
-        for k in range(N):
-            j = int(np.clip(np.searchsorted(b_old, b_new[k] - tol), 0, N - 1))
+        js = np.clip(np.searchsorted(b_old, b_new - tol), 0, N - 1).tolist()
+        for k, j in enumerate(js):
             if b_new[k] > b_old[-1] + tol:   # beyond the old horizon: hold the control
                 beyond.append(k)
             elif abs(b_old[j] - b_new[k]) <= tol:
