@@ -430,3 +430,21 @@ def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
     cap = (k0 + k1 * a) * math.cos(a) * np.sum(X[:, 3:6] ** 2, axis=1)
     assert np.all(-fz <= cap + 0.5)                  # within the solver's tolerance [N]
     assert np.max(-fz / cap) > 0.9                   # and the turn does use the wing
+    # the lift gap a replan checks an iterate by: the converged plan's normal force is near the
+    # lift of its angle of attack; asking one weight more is a 1-g gap, by hand at every node
+    from boresight.planning.mpc.layout import INDEX, NG
+    from boresight.planning.mpc.lift import lift_gap
+
+    p = np.zeros(NG)
+    p[INDEX["lift_k0"]], p[INDEX["lift_k1"]] = k0, k1
+    Xp, U = pl.tr.unpack(pl._prev.w)
+    weight = params.mass * 9.81
+    alpha = np.arctan2(Xp[:, 5], Xp[:, 3])
+    hand = np.abs(U[:, 2] + (k0 + k1 * alpha) * np.sum(Xp[:, 3:6] ** 2, axis=1)
+                  * np.cos(alpha)) / weight
+    assert lift_gap(Xp, U, p, weight) == pytest.approx(np.max(hand), rel=1e-9)
+    assert lift_gap(Xp, U, p, weight) < 0.4
+    U2 = U.copy()
+    U2[:, 2] -= weight
+    assert lift_gap(Xp, U2, p, weight) == pytest.approx(1.0 + np.max(hand), abs=0.4)
+    assert lift_gap(Xp, U2, p, weight) > 0.6

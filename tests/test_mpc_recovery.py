@@ -120,3 +120,35 @@ def test_the_widening_is_the_start_excess_and_gone_by_recovery_s():
     assert np.all(ubw[sub_t[:, -1] >= rec, 6] == ubw0[sub_t[:, -1] >= rec, 6])
     # rows the start keeps are not touched: the lower alpha row, the airspeed rows
     np.testing.assert_array_equal(b.lbg, tr.lbg)
+
+
+def test_with_no_candidate_inside_a_wing_flies_the_rollout_that_leaves_the_envelope_least():
+    """Diving at 35 deg, 50 m up (floor 40 m): the NLP is infeasible and every candidate
+    passes the floor. The baseline fallback flies the pursuit guidance; ``fallback: rollout``
+    flies the constant-bank rollout whose trajectory goes least far out -- a setpoint law of
+    one bank and a level flight path, what the inner loop of a wing flies."""
+    import dataclasses
+
+    from boresight.planning.mpc.settings import RecedingSettings
+
+    x0 = initial_state(north=-60.0, east=20.0, altitude=50.0, airspeed=25.0, heading=0.0)
+    x0[7] = math.radians(-35.0)
+    tgt = TARGET.state(0.0)
+    base = _planner().plan(0.0, x0, tgt)
+    assert base.stats.fallback and base.stats.status.startswith("fallback baseline")
+    pl = _planner()
+    pl.s = dataclasses.replace(pl.s, receding=RecedingSettings(fallback="rollout"))
+    pl.receding.s = pl.s.receding
+    plan = pl.plan(0.0, x0, tgt)
+    assert plan.stats.fallback and plan.stats.status.startswith("guess")
+    sp = plan.setpoint(0.0, x0)
+    bank = math.radians(float(plan.stats.status.split()[1]))
+    assert sp.roll == pytest.approx(bank) and sp.pitch == pytest.approx(
+        math.atan2(x0[5], x0[3]))
+    rc, dt = pl.receding, HORIZON / pl.tr.N
+    excess = {b: rc.excess_ok(rc.rollout(x0, dt, b, sp.airspeed)[1], x0)[1]
+              for b in rc.s.bank_guesses}
+    assert all(not rc.excess_ok(rc.rollout(x0, dt, b, sp.airspeed)[1], x0)[0] for b in excess)
+    assert excess[bank] == pytest.approx(min(excess.values()), rel=0.05)
+    with pytest.raises(ValueError, match="fallback must be one of"):
+        RecedingSettings(fallback="pursuit")

@@ -17,9 +17,11 @@ from boresight.planning.base import Planner
 from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.planning.horizon import DynamicHorizon, FixedHorizon, HorizonPolicy
 from boresight.planning.mpc.settings import (
+    FALLBACKS,
     TARGET_PATHS,
     MPCSettings,
     RecaptureSettings,
+    RecedingSettings,
     RewardSettings,
     SolverSettings,
     TranscriptionSettings,
@@ -114,6 +116,14 @@ class MPCSpec(Spec):
         "by its speed and heading spread (as for the EKF and UKF), or its forecast's mixture "
         "mean and spread node by node. A lost target's sigma points come from the forecast "
         "either way.")
+    fallback: Literal[FALLBACKS] = Field(
+        default(RecedingSettings, "fallback"), description="What flies when no candidate "
+        "keeps the envelope: the baseline guidance (pursuit or orbit, bank and pitch at once) "
+        "or the constant-bank, level-flight-path rollout that leaves it least (for a wing).")
+    max_lift_gap_g: float | None = Field(
+        default(RecedingSettings, "max_lift_gap_g"), gt=0, le=10, description="On an airframe "
+        "with a lift curve, an unconverged iterate whose normal force is further than this from "
+        "the lift its planned angle of attack makes is not flown; None: no check.")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")
@@ -157,7 +167,9 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
                    max_solve_time_s=spec.max_solve_time_s,
                    deadline_fraction=spec.deadline_fraction, jit=spec.jit),
         recapture=rep(RecaptureSettings(), enabled=spec.recapture,
-                      path=spec.target_path))
+                      path=spec.target_path),
+        receding=rep(RecedingSettings(), fallback=spec.fallback,
+                     max_lift_gap_g=spec.max_lift_gap_g))
 
 
 def build_planner(spec: PlannerSpec, objective: ObjectiveSpec, params: AircraftParams,

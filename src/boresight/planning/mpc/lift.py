@@ -11,13 +11,15 @@ for the Aerosonde); ``x`` is the air-relative state, ``u`` the node's forces and
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
-from boresight.planning.mpc.layout import INDEX
+from boresight.planning.mpc.layout import INDEX, NG
 
-__all__ = ["lift_defect", "lift_capacity"]
+__all__ = ["lift_defect", "lift_capacity", "lift_gap"]
 
 
 def _va2(x: Any) -> Any:
@@ -43,3 +45,20 @@ def lift_capacity(x: Any, u: Any, P: Any, unit: float) -> Any:
     limit and without the ``cos a`` (a little looser than this row)."""
     a = ca.atan(P[INDEX["tan_alpha_max"]])
     return (u[2] + (P[INDEX["lift_k0"]] + P[INDEX["lift_k1"]] * a) * ca.cos(a) * _va2(x)) / unit
+
+
+@functools.cache
+def _defect_map(n: int) -> ca.Function:
+    x, u, P = ca.SX.sym("x", 12), ca.SX.sym("u", 6), ca.SX.sym("p", NG)
+    return ca.Function("lift_defect", [x, u, P], [lift_defect(x, u, P, 1.0)]).map(n)
+
+
+def lift_gap(X: np.ndarray, U: np.ndarray, P: np.ndarray, weight_N: float) -> float:
+    """The largest :func:`lift_defect` of a plan's node-end states ``X`` (N, 12) under their
+    node controls ``U`` (N, 6) with the global parameters ``P``, in units of the weight
+    ``weight_N``: how far [g] the plan's normal force is from the lift its angle of attack
+    makes. Converged plans of the Aerosonde stay within ~0.1-0.4 g; an iterate cut off by the
+    iteration cap may ask for 1-3 g more than the wing gives."""
+    d = _defect_map(len(X))(np.asarray(X, float).T, np.asarray(U, float).T,
+                            np.asarray(P, float)[:NG])
+    return float(np.max(np.abs(np.asarray(d)))) / weight_N

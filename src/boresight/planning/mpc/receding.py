@@ -18,6 +18,7 @@ import numpy as np
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.planning.autopilot import Autopilot
 from boresight.planning.base import Plan, SolverStats
+from boresight.planning.mpc.lift import lift_gap
 from boresight.planning.mpc.recovery import Bounds
 from boresight.planning.mpc.settings import RecedingSettings
 from boresight.planning.mpc.transcription import Transcription
@@ -211,12 +212,21 @@ class Receding:
         if sh is not None:
             out.append(self.score(fg, "shifted", sh.w, p, x0, dt, sh.lam_x, sh.lam_g))
         if sh is None or s.guesses == "always" or (s.guesses == "lost" and want_guesses):
-            va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
-                               self.env.airspeed_max - 2))
-            for bank in s.bank_guesses if s.guesses != "never" else s.bank_guesses[:1]:
-                w, xsub = self.rollout(x0, dt, bank, va)
-                out.append(self.score(fg, f"guess {math.degrees(bank):+.0f}", w, p, x0, dt,
-                                      xsub=xsub, bank=bank, va=va))
+            out += self.rollouts(fg, p, x0, dt, s.bank_guesses if s.guesses != "never"
+                                 else s.bank_guesses[:1])
+        return out
+
+    def rollouts(self, fg: Any, p: np.ndarray, x0: np.ndarray, dt: float,
+                 banks: tuple[float, ...]) -> list[Candidate]:
+        """Scored autopilot rollouts at each of ``banks``, at the current airspeed (kept
+        2 m/s inside the envelope)."""
+        va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
+                           self.env.airspeed_max - 2))
+        out = []
+        for bank in banks:
+            w, xsub = self.rollout(x0, dt, bank, va)
+            out.append(self.score(fg, f"guess {math.degrees(bank):+.0f}", w, p, x0, dt,
+                                  xsub=xsub, bank=bank, va=va))
         return out
 
     def choose(self, fg: Any, r: Any, start: Candidate, cands: list[Candidate], p: np.ndarray,
@@ -227,8 +237,11 @@ class Receding:
         Flown: the solve's final iterate if it converged; else the final, then the best kept
         iterate (the anytime rule), whichever first has small shooting defects
         (``accept_defect``), keeps the envelope on the sub-steps and scores no worse than the
-        start; else the best candidate that keeps the envelope. Kept: the first of those
-        iterates that is close to consistent (it carries the work over), else what is flown.
+        start; else the best candidate that keeps the envelope; else, with ``fallback:
+        rollout``, the best-scoring constant-bank rollout (the one that leaves the envelope
+        least: its excess dominates the score), rolled out now if there were none (without
+        it the caller's fallback planner flies). Kept: the first of those iterates that is
+        close to consistent (it carries the work over), else what is flown.
         """
         accept = self.s.accept_defect
         tries = [(r.w, r.lam_x, r.lam_g)]
@@ -236,7 +249,7 @@ class Receding:
             tries.append(r.best)
         kept = None
         for i, (w, lx, lg) in enumerate(tries):
-            if not np.all(np.isfinite(w)):
+            if not np.all(np.isfinite(w)) or (not r.ok and not self.lift_consistent(w, p)):
                 continue
             sol = self.score(fg, "solve", w, p, x0, dt, lx, lg)
             if kept is None and (r.ok or sol.defect < 0.1):
@@ -245,10 +258,23 @@ class Receding:
                                                  and sol.score <= start.score)):
                 return sol, sol
         usable = [c for c in cands if c.ok and (c.bank is not None or c.defect < accept)]
+        if not usable and self.s.fallback == "rollout":
+            usable = [c for c in cands if c.bank is not None] or self.rollouts(
+                fg, p, x0, dt, self.s.bank_guesses)
         if not usable:
             raise RuntimeError(f"no candidate within the envelope ({r.status})")
         flown = min(usable, key=lambda c: c.score)
         return flown, kept or flown
+
+    def lift_consistent(self, w: np.ndarray, p: np.ndarray) -> bool:
+        """Whether the plan ``w`` asks for no more than ``max_lift_gap_g`` of normal force
+        beyond the lift its angle of attack makes (:func:`.lift.lift_gap`; always, without a
+        lift curve or a bound)."""
+        gap = self.s.max_lift_gap_g
+        if gap is None or self.tr.s.transcription.lift is None:
+            return True
+        X, U = self.tr.unpack(w)
+        return lift_gap(X, U, p, self.params.mass * 9.81) <= gap
 
     # --- fallbacks -----------------------------------------------------------------------
     def safe_open_loop(self, x0: np.ndarray, t: float, plan: Plan, dt: float = 0.02) -> bool:

@@ -131,6 +131,12 @@ class RecedingSettings:
     accept_defect : largest scaled shooting defect of an unconverged iterate that is flown.
     min_shift_horizon_s, max_open_loop_s : the shifted previous plan is a fallback (after an
         exception) only while it has this much horizon left and is at most this old.
+    fallback : what flies when no candidate keeps the envelope: "baseline" (the planner's
+        fallback guidance: pursuit or orbit, which commands bank and pitch at once) or
+        "rollout" (the constant-bank, level-flight-path rollout that leaves it least).
+    max_lift_gap_g : an unconverged iterate whose normal force is further than this [g] from
+        the lift its planned angle of attack makes is not flown (an airframe's planner; None:
+        no check).
     """
 
     guesses: str = "lost"
@@ -143,11 +149,18 @@ class RecedingSettings:
     accept_defect: float = 0.02
     min_shift_horizon_s: float = 2.0
     max_open_loop_s: float = 3.0
+    fallback: str = "baseline"
+    max_lift_gap_g: float | None = None
 
     def __post_init__(self) -> None:
         if self.guesses not in ("always", "lost", "never"):
             raise ValueError(f"guesses must be 'always', 'lost' or 'never', got {self.guesses!r}")
+        if self.fallback not in FALLBACKS:
+            raise ValueError(f"fallback must be one of {FALLBACKS}, got {self.fallback!r}")
 
+
+#: what flies when no candidate keeps the envelope
+FALLBACKS = ("baseline", "rollout")
 
 #: the mean paths a manoeuvring filter's estimate can be planned against
 TARGET_PATHS = ("constant-velocity", "forecast")
