@@ -417,8 +417,11 @@ def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
     from boresight.config import load_scenario
     from boresight.sim.build import build_setup
 
-    for name, rows in (("aero-side", True), ("aero-sine", False)):   # the built-ins' choice
-        tr = build_setup(load_scenario(name, ["planner.mpc.jit=false"])).planner.tr
+    for name, rows, more in (("aero-side", True, []), ("aero-sine", True, []),
+                             ("paper-sine", False, ["plant.kind=aerosonde",
+                                                    "aircraft.envelope.airspeed_min_mps=20",
+                                                    "aircraft.envelope.alpha_max_deg=15"])):
+        tr = build_setup(load_scenario(name, ["planner.mpc.jit=false", *more])).planner.tr
         assert tr.n_lift == (tr.M if rows else 0), name
     np.testing.assert_array_equal(pl.tr.lbg[pl.tr.g_block - M:pl.tr.g_block], 0.0)
     x0 = initial_state(north=0.0, east=0.0, altitude=200.0, airspeed=21.0, heading=0.0)

@@ -171,6 +171,35 @@ def test_the_pull_up_is_no_faster_than_the_lift_at_the_alpha_limit_allows():
     assert abs(out["limited"][2] - math.radians(7.0)) < math.radians(2.0)   # it gets there
 
 
+@pytest.mark.parametrize("va, bank_deg, dive_deg, up_deg", [(23.0, 40.0, -20.0, 0.0),
+                                                          (25.0, 45.0, -15.0, 5.0)])
+def test_a_banked_pull_up_is_no_faster_than_the_lifts_vertical_share_allows(va, bank_deg,
+                                                                           dive_deg, up_deg):
+    """Diving in a 40-45 deg bank and asked to level off (what a replan rolling out of a
+    turn-back asks): in a bank only n cos(phi) of the lift turns the path up, so the pitch
+    asked for rises at g (n_max cos phi - cos theta) / Va and the angle of attack stays below
+    its 15-deg limit (with the limit taken wings-level, g (n_max - cos phi) / Va, it reached
+    16.2 / 16.4 deg here), and the pitch still gets there."""
+    import dataclasses
+
+    plant = AerodynamicPlant(P)
+    t0, free = _loop(plant, va)
+    k0, k1 = plant.lift_curve()
+    loop = dataclasses.replace(free, load_factor_per_va2=(k0 + k1 * free.alpha_max)
+                               / (P.mass * P.gravity))
+    plant.reset(t0.delta)
+    x = t0.state().copy()
+    alpha = []
+    for pitch, n in ((dive_deg, 300), (up_deg, 250)):
+        for _ in range(n):
+            sp = Setpoint(roll=math.radians(bank_deg), pitch=math.radians(pitch), airspeed=va)
+            x = plant.step(x, loop.command(sp, x, 0.02), np.zeros(3), 0.02)
+            alpha.append(math.atan2(x[5], x[3]))
+    assert abs(math.degrees(x[6]) - bank_deg) < 2.0
+    assert max(alpha[300:]) < math.radians(15.0)
+    assert abs(x[7] - math.radians(up_deg)) < math.radians(1.5)
+
+
 AERO = ["plant.kind=aerosonde", "aircraft.envelope.airspeed_min_mps=20",
         "aircraft.envelope.alpha_max_deg=15", "initial.airspeed_mps=22"]
 

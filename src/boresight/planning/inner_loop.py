@@ -8,9 +8,10 @@ ch. 6) on the airframe's own linear response.
   pitch rate -- the pitch the plan asks for is the camera's aim, so it is tracked, not traded,
   except that above the angle-of-attack limit the nose comes down by the excess (protection)
   and, with ``load_factor_per_va2`` set (the lift at the limit over the weight, per Va^2), the
-  pitch asked for rises no faster than that lift can turn the flight path,
-  ``q = g (n_max - cos phi) / Va`` (a pull-up out of a dive would otherwise overshoot the
-  limit: the protection acts only once it is passed);
+  pitch asked for rises no faster than that lift can turn the flight path up,
+  ``gamma_dot = g (n_max cos phi - cos theta) / Va`` (at least 2 deg/s; a pull-up out of a dive
+  would otherwise overshoot the limit: the protection acts only once it is passed; in a bank
+  only the lift's vertical share turns the path up);
 * sideslip -> rudder: PI holding zero sideslip (coordination: the rudder's yaw moment turns
   the nose into the relative wind), plus a yaw-rate damper around the plan's yaw rate;
 * total energy -> throttle: the trim throttle at the commanded airspeed, the thrust a climb at
@@ -196,8 +197,10 @@ class InnerLoop:
         pitch = max(-self.pitch_max, min(self.pitch_max, sp.pitch))
         if self.load_factor_per_va2 > 0.0:
             # pull-up protection: the nose comes up no faster than the lift at alpha_max can
-            # turn the flight path, q = g (n_max - cos phi) / Va
-            q_up = max(self.gravity * (self.load_factor_per_va2 * Va * Va - math.cos(phi)) / Va,
+            # turn the flight path up: in a bank only its vertical share n cos(phi) does,
+            # gamma_dot = g (n_max cos phi - cos theta) / Va
+            n_max = self.load_factor_per_va2 * Va * Va
+            q_up = max(self.gravity * (n_max * math.cos(phi) - math.cos(theta)) / Va,
                        math.radians(2.0))
             prev_p = theta if self._pitch is None else self._pitch
             pitch = min(pitch, prev_p + q_up * dt)

@@ -35,7 +35,10 @@ planner:
   # are half as long plans the turn-backs, where eq. 27 shortens the horizon near the target
   # (README, "Turn-back planning for a wing": +0.07..0.10 in view on this envelope).
   horizon: {kind: fixed, fixed_s: 16}
-  mpc: {nodes: 20, fine_nodes: 8}
+  # the planned normal force capped at the wing's lift at the angle-of-attack limit, the bound
+  # the inner loop's pull-up limit holds: no plan asks for a pull-up the wing cannot fly
+  # (README, "Turn-back planning for a wing": the angle of attack kept within its limit)
+  mpc: {nodes: 20, fine_nodes: 8, lift_cap: true}
   baseline:
     airspeed_mps: 22
 objective:
