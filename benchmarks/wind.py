@@ -10,9 +10,9 @@ filter, is what changes), its solves capped by iterations only (a 10-s wall-time
 figures do not depend on the machine's load). The aerosonde flies with the envelope it can fly
 (airspeed 20-32 m/s, angle of attack up to 15 deg, side force up to 3 N: coordinated
 turns), and so does the rigid body it is compared with; on that envelope a down-looking camera
-flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``), a side camera
-on an airframe caps the planned normal force at the wing's lift as ``aero-side`` does
-(``SIDE_LIFT_CAP``); ``--set`` overrides come last (they win over all).
+flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``), and on an
+airframe the planned normal force is capped at the wing's lift as the aero-* built-ins do
+(``LIFT_CAP``); ``--set`` overrides come last (they win over all).
 ``--paper-envelope`` flies the rigid body with the paper's (15 m/s) as well.
 """
 
@@ -37,9 +37,9 @@ AIRFRAME_ENVELOPE = ["aircraft.envelope.airspeed_min_mps=20", "aircraft.envelope
 TURN_BACK = ["planner.horizon={kind: fixed, fixed_s: 16}", "planner.mpc.nodes=20",
              "planner.mpc.fine_nodes=8", "objective.weights.terminal_cos_xi=4",
              "objective.weights.terminal_offset=0.3"]
-#: a side camera on that envelope caps the planned normal force at the wing's lift, as the
-#: aero-side built-in does
-SIDE_LIFT_CAP = ["planner.mpc.lift_cap=true"]
+#: an airframe's planner caps the planned normal force at the wing's lift, as the aero-*
+#: built-ins do (the rigid body has no lift curve)
+LIFT_CAP = ["planner.mpc.lift_cap=true"]
 WINDS = [(0.0, 0.0, "none")] + [(5.0, d, "light") for d in (0, 90, 180, 270)] + \
         [(10.0, d, "moderate") for d in (0, 90, 180, 270)]
 
@@ -56,8 +56,8 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
         ov += AIRFRAME_ENVELOPE
         if load_scenario(scenario).camera.elevation_deg > 45.0:   # a down-looking camera
             ov += TURN_BACK
-        elif plant != "rigid-body":
-            ov += SIDE_LIFT_CAP
+        if plant != "rigid-body":
+            ov += LIFT_CAP
     ov += list(extra)
     m = run_scenario(scenario, ov).metrics
     return {"scenario": scenario, "plant": plant, "wind_mps": speed, "from_deg": from_deg,
