@@ -14,7 +14,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "boresight"
 FLOORS = [
     ["boresight", "boresight._backend", "boresight._native"],
     ["boresight.frames", "boresight.target.model", "boresight.target.state"],
-    ["boresight.aircraft", "boresight.camera", "boresight.target"],
+    ["boresight.aircraft", "boresight.camera", "boresight.camera_native", "boresight.target"],
     ["boresight.objectives", "boresight.estimation", "boresight.sensor", "boresight.plant"],
     ["boresight.planning"],
     ["boresight.sim.record", "boresight.sim.closed_loop"],

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from boresight import camera_native
 from boresight._backend import atan2, cos, is_symbolic, matvec, sin, sqrt, vector
 from boresight.frames import R_bv, R_cg, R_gb
 
@@ -176,7 +177,7 @@ def off_axis_angle(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any,
     few targets are evaluated by the compiled :mod:`boresight.camera_native`, the same
     arithmetic).
     """
-    fast = _native_frame(p_uav_ned, attitude, p_target_ned, mount)
+    fast = camera_native.frame(p_uav_ned, attitude, p_target_ned, mount)
     if fast is not None:
         xi = fast[3]
         return float(xi[0]) if np.ndim(p_target_ned) == 1 else xi
@@ -206,7 +207,7 @@ def in_view(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any, mount: M
 
     The paper's eq. 11 has no range limit (``max_range=inf`` reproduces it); a real camera does.
     """
-    fast = _native_frame(p_uav_ned, attitude, p_target_ned, mount)
+    fast = camera_native.frame(p_uav_ned, attitude, p_target_ned, mount)
     if fast is not None:
         xi, rng = fast[3], fast[4]
         if np.ndim(p_target_ned) == 1:
@@ -281,7 +282,7 @@ def project_to_pixels(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any
     """
     symbolic = is_symbolic(p_uav_ned, p_target_ned, *[attitude[i] for i in range(3)])
     if not symbolic:
-        fast = _native_frame(p_uav_ned, attitude, p_target_ned, mount, focal_px, cx, cy)
+        fast = camera_native.frame(p_uav_ned, attitude, p_target_ned, mount, focal_px, cx, cy)
         if fast is not None:
             behind = fast[2] <= 1e-9
             if np.ndim(p_target_ned) == 1:
@@ -311,16 +312,6 @@ def camera_coordinates(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: An
     d = [p_target_ned[i] - p_uav_ned[i] for i in range(3)]
     d_b = _rotate_t(R_bv(attitude[0], attitude[1], attitude[2]), d)
     return _rotate_t(_R_CG, _rotate_t(mount_matrix, d_b))
-
-
-def _native_frame(p_uav_ned: Any, attitude: Sequence[Any], p_target_ned: Any, mount: Mount,
-                  focal_px: float = 1.0, cx: float = 0.0, cy: float = 0.0) -> np.ndarray | None:
-    """:func:`boresight.camera_native.frame` of one numeric pose and up to
-    ``camera_native.MAX_TARGETS`` targets, or None for anything else (batched poses, many
-    targets, symbolic input), which the numpy code evaluates."""
-    from boresight import camera_native
-
-    return camera_native.frame(p_uav_ned, attitude, p_target_ned, mount, focal_px, cx, cy)
 
 
 def _rotate_t(R: Any, v: list[Any]) -> list[Any]:
