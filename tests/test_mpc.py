@@ -451,3 +451,8 @@ def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
     U2[:, 2] -= weight
     assert lift_gap(Xp, U2, p, weight) == pytest.approx(1.0 + np.max(hand), abs=0.4)
     assert lift_gap(Xp, U2, p, weight) > 0.6
+    # what a replan refuses with max_lift_gap_g: the shifted weight, not the converged plan
+    rc = pl.receding
+    assert rc.lift_consistent(pl.tr.pack(Xp, U2), p)          # no bound: every plan
+    rc.s = replace(rc.s, max_lift_gap_g=0.5)
+    assert rc.lift_consistent(pl._prev.w, p) and not rc.lift_consistent(pl.tr.pack(Xp, U2), p)

@@ -274,7 +274,7 @@ class Receding:
         if gap is None or self.tr.s.transcription.lift is None:
             return True
         X, U = self.tr.unpack(w)
-        return lift_gap(X, U, p, self.params.mass * 9.81) <= gap
+        return lift_gap(X, U, p, self.params.mass * self.params.gravity) <= gap
 
     # --- fallbacks -----------------------------------------------------------------------
     def safe_open_loop(self, x0: np.ndarray, t: float, plan: Plan, dt: float = 0.02) -> bool:
