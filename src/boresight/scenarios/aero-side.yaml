@@ -31,9 +31,10 @@ planner:
     direction: right
     airspeed_mps: 22
   # the planned normal force capped at the wing's lift at the angle-of-attack limit: the plan
-  # never pulls harder than the wing can, which in 10 m/s of wind keeps the orbit
-  # (README, "Plants, wind and the inner loop")
-  mpc: {lift_cap: true}
+  # never pulls harder than the wing can, which in 10 m/s of wind keeps the orbit; the first 8
+  # of the 20 nodes half as long, which resolves the first acquisition and the wind's
+  # corrections of the orbit (README, "Plants, wind and the inner loop")
+  mpc: {lift_cap: true, fine_nodes: 8}
 objective:
   method: 1
 plant:
