@@ -200,6 +200,76 @@ def test_a_banked_pull_up_is_no_faster_than_the_lifts_vertical_share_allows(va, 
     assert abs(x[7] - math.radians(up_deg)) < math.radians(1.5)
 
 
+@pytest.mark.parametrize("va, bank_deg, up_deg, down_deg", [(27.0, 44.0, 18.0, -22.0),
+                                                            (25.0, 0.0, 15.0, -25.0)])
+def test_a_push_over_is_no_faster_than_the_lift_at_the_negative_alpha_limit_allows(
+        va, bank_deg, up_deg, down_deg):
+    """Climbing and asked to dive at once (what the pursuit guidance asks after a failed replan:
+    at 27 m/s in a 44-deg bank, -22 deg of pitch from +18): without the push-over limit the nose
+    goes down at ~100 deg/s and the angle of attack reaches -15 deg (limit -5); with the
+    Aerosonde's inner loop as a scenario builds it, it stays above -5 deg and the pitch still
+    gets there."""
+    import dataclasses
+
+    from boresight.config import load_scenario
+    from boresight.config.plant import build_plant
+
+    sc = load_scenario("aero-sine", [])
+    built = build_plant(sc.plant, sc.aircraft, sc.initial)
+    free = dataclasses.replace(built.inner_loop, load_factor_min_per_va2=None,
+                               alpha_min=-math.inf)
+    out = {}
+    for name, loop in (("free", free), ("built", built.inner_loop)):
+        loop.reset()
+        t0 = trim_level(built.plant, va)
+        built.plant.reset(t0.delta)
+        x, alpha = t0.state().copy(), []
+        for pitch, n in ((up_deg, 300), (down_deg, 250)):
+            for _ in range(n):
+                sp = Setpoint(roll=math.radians(bank_deg), pitch=math.radians(pitch),
+                              airspeed=va)
+                x = built.plant.step(x, loop.command(sp, x, 0.02), np.zeros(3), 0.02)
+                alpha.append(math.atan2(x[5], x[3]))
+        out[name] = (min(alpha[300:]), x[7])
+    assert out["free"][0] < math.radians(-10.0)
+    assert out["built"][0] > sc.aircraft.envelope.alpha_min_deg * math.pi / 180.0
+    assert abs(out["built"][1] - math.radians(down_deg)) < math.radians(1.5)
+
+
+@pytest.mark.parametrize("pitch_deg, bank_deg", [(20.0, 0.0), (25.0, 0.0), (20.0, 20.0)])
+def test_the_aerosondes_speed_loop_holds_a_pull_up_above_the_slowest_airspeed(pitch_deg,
+                                                                             bank_deg):
+    """A plan's pull-up at the slowest speed it flies (the envelope's 20 m/s plus the
+    planner's 0.5-m/s margin), from 22 m/s: the Aerosonde's inner loop as a scenario builds it
+    (speed loop at 3 rad/s) keeps the airspeed above 20 m/s; the generic design's 1 rad/s
+    lets it sag ~0.9 m/s below the setpoint, under the envelope."""
+    import dataclasses
+
+    from boresight.config import load_scenario
+    from boresight.config.plant import AEROSONDE_SPEED_BANDWIDTH, build_plant
+    from boresight.planning.inner_loop import design_gains
+
+    sc = load_scenario("aero-sine", [])
+    built = build_plant(sc.plant, sc.aircraft, sc.initial)
+    assert built.inner_loop.gains == design_gains(built.inner_loop.response,
+                                                  speed_bandwidth=AEROSONDE_SPEED_BANDWIDTH)
+    slow = dataclasses.replace(built.inner_loop, gains=design_gains(built.inner_loop.response))
+    lowest = {}
+    for name, loop in (("built", built.inner_loop), ("1 rad/s", slow)):
+        loop.reset()
+        t0 = trim_level(built.plant, 22.0)
+        built.plant.reset(t0.delta)
+        x, va = t0.state().copy(), []
+        for k in range(600):
+            sp = Setpoint(roll=math.radians(bank_deg), pitch=math.radians(pitch_deg),
+                          airspeed=22.0 - 1.5 * min(1.0, k / 100))
+            x = built.plant.step(x, loop.command(sp, x, 0.02), np.zeros(3), 0.02)
+            va.append(float(np.linalg.norm(x[3:6])))
+        lowest[name] = min(va)
+        assert abs(va[-1] - 20.5) < 0.1 and abs(math.degrees(x[7]) - pitch_deg) < 1.0
+    assert lowest["built"] > 20.0 > lowest["1 rad/s"] + 0.2
+
+
 AERO = ["plant.kind=aerosonde", "aircraft.envelope.airspeed_min_mps=20",
         "aircraft.envelope.alpha_max_deg=15", "initial.airspeed_mps=22"]
 

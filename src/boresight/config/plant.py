@@ -33,6 +33,9 @@ from boresight.planning.inner_loop import (
 __all__ = ["PlantSpec", "BuiltPlant", "build_plant", "aerosonde_min_airspeed", "check_envelope",
            "check_jsbsim"]
 
+#: the bandwidth of the Aerosonde's speed loop [rad/s] (see :func:`build_plant`)
+AEROSONDE_SPEED_BANDWIDTH = 3.0
+
 
 class PlantSpec(Spec):
     kind: Literal["rigid-body", "aerosonde", "jsbsim"] = Field(
@@ -93,8 +96,13 @@ def build_plant(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState) 
     response = linearize(lambda x, d: plant.derivative(x, d, zero), t0.state(), t0.delta,
                          [(t.airspeed, t.elevator, t.throttle) for t in trims],
                          plant.actuators.max_deflection)
-    return BuiltPlant(plant, _inner_loop(response, params, envelope, plant.lift_curve()), params,
-                      envelope, x0)
+    # the Aerosonde's engine has thrust to spare (full throttle accelerates it at ~40 m/s^2,
+    # B&M's propeller), so its speed loop is closed at 3 rad/s instead of the design's 1: a
+    # plan's pull-up at the slowest speed it flies then stays above the envelope's slowest
+    # (at 1 rad/s the airspeed dipped up to 1 m/s below it; README, "Turn-back planning")
+    gains = design_gains(response, speed_bandwidth=AEROSONDE_SPEED_BANDWIDTH)
+    return BuiltPlant(plant, _inner_loop(response, params, envelope, plant.lift_curve(), gains),
+                      params, envelope, x0)
 
 
 def _design_airspeed(spec: PlantSpec, envelope: Envelope) -> float:
@@ -106,12 +114,13 @@ def _inner_loop(response: AirframeResponse, params: AircraftParams, envelope: En
                 airspeed_min: float = 0.0) -> InnerLoop:
     """The inner loop of an airframe whose lift is ``(k0 + k1 alpha) Va^2`` [N]."""
     k0, k1 = lift
+    weight = params.mass * params.gravity
     return InnerLoop(response, gravity=params.gravity, gains=gains,
                      roll_rate_max=0.5 * envelope.p_max, roll_max=0.92 * envelope.roll_max,
                      pitch_max=0.92 * envelope.pitch_max, alpha_max=envelope.alpha_max,
-                     airspeed_min=airspeed_min,
-                     load_factor_per_va2=(k0 + k1 * envelope.alpha_max)
-                     / (params.mass * params.gravity))
+                     alpha_min=envelope.alpha_min, airspeed_min=airspeed_min,
+                     load_factor_per_va2=(k0 + k1 * envelope.alpha_max) / weight,
+                     load_factor_min_per_va2=(k0 + k1 * envelope.alpha_min) / weight)
 
 
 def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState) -> BuiltPlant:

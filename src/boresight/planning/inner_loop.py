@@ -11,7 +11,10 @@ ch. 6) on the airframe's own linear response.
   pitch asked for rises no faster than that lift can turn the flight path up,
   ``gamma_dot = g (n_max cos phi - cos theta) / Va`` (at least 2 deg/s; a pull-up out of a dive
   would otherwise overshoot the limit: the protection acts only once it is passed; in a bank
-  only the lift's vertical share turns the path up);
+  only the lift's vertical share turns the path up); with ``load_factor_min_per_va2`` set,
+  the mirror image: the pitch asked for falls no faster than the lift at ``alpha_min`` can
+  turn the path down (a fallback's sudden dive command would otherwise push the angle of
+  attack far below its limit), and below ``alpha_min`` the nose comes up by the shortfall;
 * sideslip -> rudder: PI holding zero sideslip (coordination: the rudder's yaw moment turns
   the nose into the relative wind), plus a yaw-rate damper around the plan's yaw rate;
 * total energy -> throttle: the trim throttle at the commanded airspeed, the thrust a climb at
@@ -165,9 +168,12 @@ class InnerLoop:
     roll_max: float = math.radians(45.0)        # setpoints are held inside the envelope ...
     pitch_max: float = math.radians(30.0)
     alpha_max: float = math.radians(12.0)       # ... and the angle of attack below this
+    alpha_min: float = -math.inf                #     and above this
     airspeed_min: float = 0.0                   # speed protection (0: none), see command
     #: the load factor the lift gives at ``alpha_max`` per Va^2 [s^2/m^2] (0: no pull-up limit)
     load_factor_per_va2: float = 0.0
+    #: the same at ``alpha_min`` (None: no push-over limit)
+    load_factor_min_per_va2: float | None = None
     _i: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -195,6 +201,7 @@ class InnerLoop:
         # angle-of-attack protection: above the limit the nose comes down by the excess
         alpha = math.atan2(w, u)
         pitch = max(-self.pitch_max, min(self.pitch_max, sp.pitch))
+        prev_p = theta if self._pitch is None else self._pitch
         if self.load_factor_per_va2 > 0.0:
             # pull-up protection: the nose comes up no faster than the lift at alpha_max can
             # turn the flight path up: in a bank only its vertical share n cos(phi) does,
@@ -202,10 +209,18 @@ class InnerLoop:
             n_max = self.load_factor_per_va2 * Va * Va
             q_up = max(self.gravity * (n_max * math.cos(phi) - math.cos(theta)) / Va,
                        math.radians(2.0))
-            prev_p = theta if self._pitch is None else self._pitch
             pitch = min(pitch, prev_p + q_up * dt)
-            self._pitch = pitch
+        if self.load_factor_min_per_va2 is not None:
+            # push-over protection, its mirror image: the nose goes down no faster than the
+            # lift at alpha_min (negative, or less than the weight) turns the path down,
+            # gamma_dot = g (n_min cos phi - cos theta) / Va
+            n_min = self.load_factor_min_per_va2 * Va * Va
+            q_down = max(self.gravity * (math.cos(theta) - n_min * math.cos(phi)) / Va,
+                         math.radians(2.0))
+            pitch = max(pitch, prev_p - q_down * dt)
+        self._pitch = pitch
         pitch -= 2.0 * max(alpha - self.alpha_max, 0.0)
+        pitch += 2.0 * max(self.alpha_min - alpha, 0.0)
         # speed protection: the airspeed held is at least 1 m/s above the envelope's slowest,
         # and below the slowest a plan flies (0.5 m/s above it) the nose comes down 6 deg per
         # m/s short
