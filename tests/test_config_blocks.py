@@ -63,7 +63,7 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                "tau_rate_per_s": 0.01, "max_iter": 20, "max_solve_time_s": 1.0,
                "deadline_fraction": 0.5, "fine_nodes": 4, "recapture": False, "jit": False,
                "target_path": "forecast", "recovery_s": 4.0, "lift_cap": True,
-               "fallback": "rollout", "max_lift_gap_g": 0.5}
+               "fallback": "rollout", "max_lift_gap_g": 0.5, "pursuit_guess": True}
     assert set(changes) == set(MPCSpec.model_fields)
     for name, value in changes.items():
         got = build_mpc_settings(MPCSpec(**{name: value}), ObjectiveSpec())

@@ -152,3 +152,41 @@ def test_with_no_candidate_inside_a_wing_flies_the_rollout_that_leaves_the_envel
     assert excess[bank] == pytest.approx(min(excess.values()), rel=0.05)
     with pytest.raises(ValueError, match="fallback must be one of"):
         RecedingSettings(fallback="pursuit")
+
+
+def test_the_pursuit_guess_turns_back_toward_a_target_left_far_behind():
+    """The target 500 m away, 60 deg to the right of the track (as after a flight swept far
+    downwind): a constant-bank rollout either flies on past it or circles where it is; the
+    pursuit rollout turns toward it, flies at it and ends 10 s later nearest, and with
+    ``pursuit_guess`` a replan scores it as one more candidate."""
+    import dataclasses
+
+    from boresight.planning.mpc.settings import RecedingSettings
+
+    x0 = initial_state(north=0.0, east=0.0, altitude=150.0, airspeed=22.0, heading=0.0)
+    pl = _planner()
+    rc, dt = pl.receding, HORIZON / pl.tr.N
+    t_s, lens = pl.tr.node_times()
+    start = np.array([250.0, 433.0])
+    vel = np.tile([0.0, 5.0], (pl.tr.N, 1))
+    pos = start + vel * (dt * t_s)[:, None]
+    end = start + vel[0] * dt * (t_s[-1] + lens[-1])
+
+    def miss(w: np.ndarray) -> float:
+        X, _ = pl.tr.unpack(w)
+        return float(np.hypot(*(X[-1, :2] - end)))
+
+    va = rc.rollout_airspeed(x0)
+    w, xsub = rc.pursuit(x0, dt, pos, vel, va)
+    banks = [miss(rc.rollout(x0, dt, b, va)[0]) for b in rc.s.bank_guesses]
+    assert miss(w) < min(banks) - 40.0
+    assert miss(w) < float(np.hypot(*(x0[:2] - end)))            # closer than it started
+    assert np.max(np.abs(xsub[:, 6])) <= max(rc.s.bank_guesses) + 0.05
+    tgt = Straight(north0=250.0, east0=433.0, speed=5.0, heading=math.pi / 2).state(0.0)
+    counts = {}
+    for on in (False, True):
+        p = _planner()
+        p.s = dataclasses.replace(p.s, receding=RecedingSettings(pursuit_guess=on))
+        p.receding.s = p.s.receding
+        counts[on] = p.plan(0.0, x0, tgt).info["candidates"]
+    assert counts[True] == counts[False] + 1

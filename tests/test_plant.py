@@ -242,7 +242,7 @@ def test_the_aerosondes_speed_loop_holds_a_pull_up_above_the_slowest_airspeed(pi
     """A plan's pull-up at the slowest speed it flies (the envelope's 20 m/s plus the
     planner's 0.5-m/s margin), from 22 m/s: the Aerosonde's inner loop as a scenario builds it
     (speed loop at 3 rad/s) keeps the airspeed above 20 m/s; the generic design's 1 rad/s
-    lets it sag ~0.9 m/s below the setpoint, under the envelope."""
+    lets it sag 0.9-1.3 m/s below the setpoint, under the envelope."""
     import dataclasses
 
     from boresight.config import load_scenario

@@ -124,6 +124,10 @@ class MPCSpec(Spec):
         default(RecedingSettings, "max_lift_gap_g"), gt=0, le=10, description="On an airframe "
         "with a lift curve, an unconverged iterate whose normal force is further than this from "
         "the lift its planned angle of attack makes is not flown; None: no check.")
+    pursuit_guess: bool = Field(
+        default(RecedingSettings, "pursuit_guess"), description="With the constant-bank "
+        "rollouts a replan starts from when the target is out of view, also one that turns "
+        "toward the predicted target (brings back a target left far behind, e.g. downwind).")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")
@@ -169,7 +173,7 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
         recapture=rep(RecaptureSettings(), enabled=spec.recapture,
                       path=spec.target_path),
         receding=rep(RecedingSettings(), fallback=spec.fallback,
-                     max_lift_gap_g=spec.max_lift_gap_g))
+                     max_lift_gap_g=spec.max_lift_gap_g, pursuit_guess=spec.pursuit_guess))
 
 
 def build_planner(spec: PlannerSpec, objective: ObjectiveSpec, params: AircraftParams,

@@ -33,8 +33,10 @@ planner:
   # the planned normal force capped at the wing's lift at the angle-of-attack limit: the plan
   # never pulls harder than the wing can, which in 10 m/s of wind keeps the orbit; the first 8
   # of the 20 nodes half as long, which resolves the first acquisition and the wind's
-  # corrections of the orbit (README, "Plants, wind and the inner loop")
-  mpc: {lift_cap: true, fine_nodes: 8}
+  # corrections of the orbit (README, "Plants, wind and the inner loop"); and when the target
+  # is out of view a guess that turns toward it, which brings it back when a gust has swept the
+  # orbit far downwind (a 20-s horizon of constant-bank guesses never sees it again there)
+  mpc: {lift_cap: true, fine_nodes: 8, pursuit_guess: true}
 objective:
   method: 1
 plant:

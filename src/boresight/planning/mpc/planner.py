@@ -163,7 +163,7 @@ class MPCPlanner:
         p, p_cold = params(s.reward.tau), params(s.reward.tau_cold)
         bw = rc.bounds = start_bounds(tr, x0, p, dt)
         cands = rc.candidates(var.fg, self._prev, t, dt, x0, p,
-                              want_guesses=not seen or lost or self._rejected)
+                              want_guesses=not seen or lost or self._rejected, path=path)
         best = start = min(cands, key=lambda c: c.score)
         if cands[0].name == "shifted" and cands[0].score <= best.score + s.receding.switch_margin:
             start = cands[0]

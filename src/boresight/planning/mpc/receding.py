@@ -16,8 +16,10 @@ from typing import Any
 import numpy as np
 
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
+from boresight.frames import R_bv
 from boresight.planning.autopilot import Autopilot
 from boresight.planning.base import Plan, SolverStats
+from boresight.planning.mpc.layout import NodeTargets
 from boresight.planning.mpc.lift import lift_gap
 from boresight.planning.mpc.recovery import Bounds
 from boresight.planning.mpc.settings import RecedingSettings
@@ -85,6 +87,31 @@ class Receding:
         updated every ``rollout_step_s`` or sooner (a feedback law stepped more coarsely than its
         bandwidth diverges on long nodes): node-end states and node-averaged controls
         (packed; an initial guess, not exactly consistent) and the sub-step states."""
+        return self._fly(x0, dt, va, lambda k, tk, x: bank)
+
+    def pursuit(self, x0: np.ndarray, dt: float, pos: np.ndarray, vel: np.ndarray,
+                va: float) -> tuple[np.ndarray, np.ndarray]:
+        """Autopilot rollout that turns toward the predicted target (``pos``, ``vel``: its
+        position at each node's start and velocity over the node, as the NLP's) at level pitch
+        and airspeed ``va``: bank ``pursuit_gain`` times the ground track's error to the
+        target's bearing, within the largest of the ``bank_guesses``. The guess that brings
+        back a target left far behind -- downwind, where a 20-s horizon of constant-bank
+        rollouts never sees it again -- as :meth:`rollout` does not."""
+        bank_max, gain = max(self.s.bank_guesses), self.s.pursuit_gain
+
+        def law(k: int, tk: float, x: np.ndarray) -> float:
+            aim = pos[k] + vel[k] * tk - x[:2]
+            ground = np.asarray(R_bv(*x[6:9]), dtype=float) @ x[3:6] + self.wind
+            err = math.remainder(math.atan2(aim[1], aim[0]) - math.atan2(ground[1], ground[0]),
+                                 2.0 * math.pi)
+            return max(-bank_max, min(bank_max, gain * err))
+
+        return self._fly(x0, dt, va, law)
+
+    def _fly(self, x0: np.ndarray, dt: float, va: float,
+             bank_law: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The autopilot flown at ``bank_law(node, time into the node, state)`` (see
+        :meth:`rollout`)."""
         tr = self.tr
         N, M = tr.N, tr.M
         _, lens = tr.node_times()
@@ -94,11 +121,13 @@ class Receding:
         for k in range(N):
             h = dt * lens[k] / M
             n_fine = max(1, math.ceil(h / self.s.rollout_step_s - 1e-9))
+            tk = 0.0
             for _ in range(M):
                 for _ in range(n_fine):
-                    uk = np.clip(self.autopilot.control(x, bank, 0.0, va), lo, hi)
+                    uk = np.clip(self.autopilot.control(x, bank_law(k, tk, x), 0.0, va), lo, hi)
                     x = np.asarray(tr.step(x, uk, h / n_fine, self.wind)).ravel()
                     U[k] += uk / (M * n_fine)
+                    tk += h / n_fine
                 subs.append(x)
             X[k] = x
         return tr.pack(X, U), np.array(subs)
@@ -203,9 +232,11 @@ class Receding:
                          lam_x, lam_g, bank, va, defect)
 
     def candidates(self, fg: Any, prev: Solution | None, t: float, dt: float, x0: np.ndarray,
-                   p: np.ndarray, want_guesses: bool) -> list[Candidate]:
+                   p: np.ndarray, want_guesses: bool,
+                   path: NodeTargets | None = None) -> list[Candidate]:
         """Scored candidates: the shifted previous solution first, then autopilot rollouts
-        (when there is no previous solution or ``want_guesses`` and guesses are not "never")."""
+        (when there is no previous solution or ``want_guesses`` and guesses are not "never"),
+        with ``pursuit_guess`` the :meth:`pursuit` of ``path`` (the predicted target) too."""
         s = self.s
         out = []
         sh = self.shifted(prev, t, dt, x0)
@@ -214,20 +245,28 @@ class Receding:
         if sh is None or s.guesses == "always" or (s.guesses == "lost" and want_guesses):
             out += self.rollouts(fg, p, x0, dt, s.bank_guesses if s.guesses != "never"
                                  else s.bank_guesses[:1])
+            if s.pursuit_guess and path is not None and s.guesses != "never":
+                va = self.rollout_airspeed(x0)
+                w, xsub = self.pursuit(x0, dt, path.pos, path.vel, va)
+                out.append(self.score(fg, "guess pursuit", w, p, x0, dt, xsub=xsub, va=va))
         return out
 
     def rollouts(self, fg: Any, p: np.ndarray, x0: np.ndarray, dt: float,
                  banks: tuple[float, ...]) -> list[Candidate]:
         """Scored autopilot rollouts at each of ``banks``, at the current airspeed (kept
         2 m/s inside the envelope)."""
-        va = float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
-                           self.env.airspeed_max - 2))
+        va = self.rollout_airspeed(x0)
         out = []
         for bank in banks:
             w, xsub = self.rollout(x0, dt, bank, va)
             out.append(self.score(fg, f"guess {math.degrees(bank):+.0f}", w, p, x0, dt,
                                   xsub=xsub, bank=bank, va=va))
         return out
+
+    def rollout_airspeed(self, x0: np.ndarray) -> float:
+        """The rollouts' airspeed: the current one, kept 2 m/s inside the envelope."""
+        return float(np.clip(np.linalg.norm(x0[3:6]), self.env.airspeed_min + 2,
+                             self.env.airspeed_max - 2))
 
     def choose(self, fg: Any, r: Any, start: Candidate, cands: list[Candidate], p: np.ndarray,
                x0: np.ndarray, dt: float) -> tuple[Candidate, Candidate]:

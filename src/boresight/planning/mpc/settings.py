@@ -134,6 +134,9 @@ class RecedingSettings:
     fallback : what flies when no candidate keeps the envelope: "baseline" (the planner's
         fallback guidance: pursuit or orbit, which commands bank and pitch at once) or
         "rollout" (the constant-bank, level-flight-path rollout that leaves it least).
+    pursuit_guess, pursuit_gain : with the rollouts, also a rollout that banks toward the
+        predicted target (``pursuit_gain`` rad of bank per rad of ground-track error, within
+        the largest bank guess).
     max_lift_gap_g : an unconverged iterate whose normal force is further than this [g] from
         the lift its planned angle of attack makes is not flown (an airframe's planner; None:
         no check).
@@ -151,6 +154,8 @@ class RecedingSettings:
     max_open_loop_s: float = 3.0
     fallback: str = "baseline"
     max_lift_gap_g: float | None = None
+    pursuit_guess: bool = False
+    pursuit_gain: float = 1.5
 
     def __post_init__(self) -> None:
         if self.guesses not in ("always", "lost", "never"):
