@@ -27,10 +27,10 @@ planner:
   kind: mpc
   replan_period_s: 1.0
   # Turn-back planning (as the ops-* scenarios): at 20 m/s or more and without flat turns the
-  # aircraft must fly past the target and turn back; a fixed 16-s horizon whose first 8 nodes
-  # are half as long plans the turn-backs, where eq. 27 shortens the horizon near the target
-  # (README, "Turn-back planning for a wing": +0.07..0.10 in view on this envelope); 12 s
-  # rather than the ops-* scenarios' 16 on the wing (its 20 nodes finer: +0.03..0.04 on the UKF)
+  # aircraft must fly past the target and turn back; a fixed horizon whose first 8 nodes are
+  # half as long plans the turn-backs, where eq. 27 shortens the horizon near the target
+  # (README, "Turn-back planning for a wing": +0.07..0.10 in view on this envelope); 12 s on
+  # the wing rather than the ops-* scenarios' 16 (its 20 nodes finer: +0.03..0.04 on the UKF)
   horizon: {kind: fixed, fixed_s: 12}
   # the planned normal force capped at the wing's lift at the angle-of-attack limit, the bound
   # the inner loop's pull-up limit holds: no plan asks for a pull-up the wing cannot fly
