@@ -19,9 +19,11 @@ in steps (tau 0.05 -> 0.02 with the scenario's weights, then 0.01 -> 0.005 on vi
 the shaping terms only guide the first steps). Each solution is checked on a 0.1-s grid: every
 node is re-integrated from its start state with its own forces and moments (RK4, the plant's
 model) and the fraction of grid points with the target in the camera's cone and range is
-reported, with the largest envelope excess there. These are lower bounds on the true optimum
-(local optima) and upper references for an online planner, in the conditions of the scenario
-they come from. Single thread; one scenario takes 5-10 minutes.
+reported, with the largest envelope excess there and each loss of the target (start and
+duration [s]). In a scenario's steady wind the NLP is the planner's air-relative model with
+the true steady wind (turbulence and gusts are not foreseen). These are lower bounds on the
+true optimum (local optima) and upper references for an online planner, in the conditions of
+the scenario they come from. Single thread; one scenario takes 5-10 minutes.
 """
 
 from __future__ import annotations
@@ -76,28 +78,30 @@ def _target_path(setup, tr, node_s: float):
                        rho=np.zeros(tr.N)), states
 
 
-def _from_run(run, setup, tr, node_s: float) -> np.ndarray:
-    """The closed-loop flight as a start: states at the node ends, forces averaged per node;
-    past the run's end its last forces held (the tail)."""
-    from boresight.aircraft import rk4_step
+def _from_run(run, setup, tr, node_s: float, wind: np.ndarray | None) -> np.ndarray:
+    """The closed-loop flight as a start: states at the node ends (air-relative in wind),
+    forces averaged per node; past the run's end its last forces held (the tail)."""
+    from boresight.aircraft import air_relative, rk4_step
 
     X, U = np.empty((tr.N, 12)), np.empty((tr.N, 6))
     lo, hi = tr.u_bounds(-1), tr.u_bounds(1)
     for k in range(tr.N):
         a, b = np.searchsorted(run.t, [k * node_s - 1e-9, (k + 1) * node_s - 1e-9])
         if b < len(run.t):
-            X[k], U[k] = run.x[b], np.clip(run.u[a:max(b, a + 1)].mean(axis=0), lo, hi)
+            X[k] = run.x[b] if wind is None else air_relative(run.x[b], wind)
+            U[k] = np.clip(run.u[a:max(b, a + 1)].mean(axis=0), lo, hi)
             continue
         U[k], x = U[k - 1], X[k - 1]
         for _ in range(5):
-            x = rk4_step(x, U[k], setup.params, node_s / 5)
+            x = rk4_step(x, U[k], setup.params, node_s / 5, wind)
         X[k] = x
     return tr.pack(X, U)
 
 
-def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float, duration: float) -> dict:
+def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float, duration: float,
+           wind: np.ndarray | None = None) -> dict:
     """Fraction in view over ``[0, duration)`` and envelope excess on a CHECK_DT grid, each
-    node re-integrated from its start state with its own controls."""
+    node re-integrated from its start state with its own controls (in the steady ``wind``)."""
     from boresight.aircraft import rk4_step
 
     X, U = tr.unpack(w)
@@ -113,10 +117,14 @@ def _check(setup, tr, w: np.ndarray, x0: np.ndarray, node_s: float, duration: fl
             p_t = setup.target.state(tk).p_ned
             seen.append(bool(setup.camera.sees(x[:3], x[6:9], p_t)))
             xs.append(x)
-            x = rk4_step(x, U[k], setup.params, h)
+            x = rk4_step(x, U[k], setup.params, h, wind)
     ex = setup.envelope.excess(np.array(xs).T)
+    out = np.diff(np.r_[0, ~np.array(seen), 0].astype(int))
+    losses = [[round(a * CHECK_DT, 1), round((b - a) * CHECK_DT, 1)]
+              for a, b in zip(np.flatnonzero(out == 1), np.flatnonzero(out == -1), strict=True)]
     return {"fraction_in_view": float(np.mean(seen)),
-            "envelope_excess": {k: round(float(v), 4) for k, v in ex.items() if v > 1e-6}}
+            "envelope_excess": {k: round(float(v), 4) for k, v in ex.items() if v > 1e-6},
+            "losses_s": losses}
 
 
 def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.ndarray, dict]:
@@ -146,6 +154,7 @@ def _solve(tr, variant, w0, params_for_tau, bounds, max_iter: int) -> tuple[np.n
 
 def one(name: str, overrides: list[str], node_s: float, duration: float | None,
         tail: float, max_iter: int, no_margins: bool = False) -> dict:
+    from boresight.aircraft import air_relative
     from boresight.config import load_scenario
     from boresight.planning.mpc.layout import INDEX
     from boresight.planning.mpc.receding import Receding
@@ -162,26 +171,33 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     online = float(np.mean(run.visible[run.t < duration - 1e-9]))
     tr, s = _nlp(setup, node_s, duration + tail, no_margins)
     path, _ = _target_path(setup, tr, node_s)
+    # in wind: the planner's air-relative model with the true steady wind (turbulence and
+    # gusts are not foreseen), the states' body velocity relative to the air
+    wind = (None if setup.wind is None or setup.planner_wind == "none"
+            else np.asarray(setup.wind.steady_ned, dtype=float))
     x0 = np.asarray(setup.x0, dtype=float)
+    if wind is not None:
+        x0 = air_relative(x0, wind)
 
     def params_for_tau(tau: float, pure: bool) -> np.ndarray:
-        p = tr.parameters(x0, run.u[0], path, node_s, tau, 0.0, setup.camera, None)
+        p = tr.parameters(x0, run.u[0], path, node_s, tau, 0.0, setup.camera, wind)
         if pure:
             p[[INDEX[k] for k in SHAPING]] = 0.0
         return p
 
     bounds = start_bounds(tr, x0, params_for_tau(TAUS[0], False), node_s)
     rec = Receding(tr, setup.params, setup.envelope, s.receding)
+    rec.wind = np.zeros(3) if wind is None else wind
     va = float(np.clip(np.linalg.norm(x0[3:6]), setup.envelope.airspeed_min + 2,
                        setup.envelope.airspeed_max - 2))
-    starts = {"online flight": _from_run(run, setup, tr, node_s)}
+    starts = {"online flight": _from_run(run, setup, tr, node_s, wind)}
     for bank in s.receding.bank_guesses:
         starts[f"rollout {math.degrees(bank):+.0f} deg"] = rec.rollout(x0, node_s, bank, va)[0]
     results = {}
     for label, w0 in starts.items():
         t0 = time.perf_counter()
         w, info = _solve(tr, tr.variants[0], w0, params_for_tau, bounds, max_iter)
-        info.update(_check(setup, tr, w, x0, node_s, duration),
+        info.update(_check(setup, tr, w, x0, node_s, duration, wind),
                     time_s=round(time.perf_counter() - t0, 1))
         results[label] = info
         print(f"  {name} from {label}: in view {info['fraction_in_view']:.3f} "
@@ -189,6 +205,7 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     best = max(results, key=lambda k: results[k]["fraction_in_view"])
     return {"scenario": name, "overrides": overrides, "no_margins": no_margins,
             "duration_s": duration, "tail_s": tail,
+            "steady_wind_ned_mps": None if wind is None else [round(float(v), 3) for v in wind],
             "node_s": node_s,
             "nodes": tr.N, "online_fraction_in_view": online, "best_start": best,
             "offline_fraction_in_view": results[best]["fraction_in_view"], "starts": results}

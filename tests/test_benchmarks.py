@@ -8,6 +8,7 @@ import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
@@ -59,6 +60,36 @@ def test_offline_optimum_solves_a_short_run_and_checks_it_on_the_grid(tmp_path):
     assert 0.0 <= r["offline_fraction_in_view"] <= 1.0
     assert r["offline_fraction_in_view"] == max(v["fraction_in_view"]
                                                 for v in r["starts"].values())
+
+
+def test_offline_optimum_in_a_steady_wind_plans_air_relative_and_lists_its_losses(tmp_path):
+    from boresight.config import load_scenario
+    from boresight.frames import R_bv
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+
+    mod, wind = _load("offline_optimum"), "wind={speed_mps: 8, from_deg: 0, turbulence: none}"
+    out = tmp_path / "offline.json"
+    assert mod.main(["--scenarios", "paper-straight", "--duration", "6", "--tail", "2",
+                     "--set", "duration_s=6", "--set", wind, "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["results"][0]
+    assert r["steady_wind_ned_mps"] == pytest.approx([-8.0, 0.0, 0.0], abs=1e-9)
+    for start in r["starts"].values():   # the losses add up to the time out of view
+        lost = sum(d for _, d in start["losses_s"])
+        assert lost == pytest.approx((1.0 - start["fraction_in_view"]) * 6.0, abs=0.051)
+        assert all(0.0 <= t0 < 6.0 and d > 0.0 for t0, d in start["losses_s"])
+    # the closed-loop flight as a start is air-relative: its ground velocity is the run's
+    setup = build_setup(load_scenario("paper-straight", ["duration_s=6", wind]))
+    run = simulate(setup)
+    tr, _ = mod._nlp(setup, 0.5, 8.0)
+    w_ned = np.array([-8.0, 0.0, 0.0])
+    X, _ = tr.unpack(mod._from_run(run, setup, tr, 0.5, w_ned))
+    for k in range(10):
+        b = int(np.searchsorted(run.t, (k + 1) * 0.5 - 1e-9))
+        ground_run = np.asarray(R_bv(*run.x[b, 6:9])) @ run.x[b, 3:6]
+        ground_plan = np.asarray(R_bv(*X[k, 6:9])) @ X[k, 3:6] + w_ned
+        assert ground_plan == pytest.approx(ground_run, abs=1e-9)
+        assert np.linalg.norm(X[k, 3:6] - run.x[b, 3:6]) > 1.0   # not the ground velocity
 
 
 def test_plan_tracking_finds_the_rigid_body_flying_its_plan_exactly(tmp_path):
