@@ -456,3 +456,36 @@ def test_an_airframes_plan_needs_no_more_lift_than_its_wing_gives():
     assert rc.lift_consistent(pl.tr.pack(Xp, U2), p)          # no bound: every plan
     rc.s = replace(rc.s, max_lift_gap_g=0.5)
     assert rc.lift_consistent(pl._prev.w, p) and not rc.lift_consistent(pl.tr.pack(Xp, U2), p)
+
+
+def test_the_oracle_path_is_the_true_future_and_on_a_straight_target_the_prediction():
+    """``target_path: oracle`` plans on the target's true future: node by node on a weaving
+    target, and on a straight one exactly the constant-velocity prediction, so the flight is
+    the same (to rounding: the same path computed another way)."""
+    from boresight.config import load_scenario
+    from boresight.planning.mpc.recapture import node_targets, oracle_targets
+    from boresight.planning.mpc.settings import RecaptureSettings
+    from boresight.sim.build import build_setup
+    from boresight.target import Sinusoid
+
+    sine = Sinusoid(0.0, 0.0, 5.0, 0.0, amplitude=50.0, period=40.0)
+    bounds = np.r_[0.0, np.cumsum(np.full(20, 0.8))]
+    cv = node_targets(10.0, bounds, sine.state(10.0), None, RecaptureSettings(), False, 0.0,
+                      math.radians(60), 300.0)
+    orc = oracle_targets(sine.state, 10.0, bounds, cv)
+    truth = np.array([[sine.state(10.0 + b).north, sine.state(10.0 + b).east] for b in bounds])
+    assert orc.pos == pytest.approx(truth[:-1], abs=1e-9)
+    assert orc.vel == pytest.approx(np.diff(truth, axis=0) / 0.8, abs=1e-9)
+    assert np.max(np.abs(cv.pos - orc.pos)) > 20.0     # a weave leaves the straight line
+    assert orc.tau_extra is cv.tau_extra and orc.down == cv.down
+
+    runs = {}
+    for path in ("constant-velocity", "oracle"):
+        setup = build_setup(load_scenario("paper-straight", [
+            "duration_s=12", "estimator.kind=truth", f"planner.mpc.target_path={path}",
+            "planner.mpc.max_solve_time_s=10"]))
+        assert (setup.planner.oracle is not None) == (path == "oracle")
+        runs[path] = simulate(setup)
+    a, b = runs["constant-velocity"], runs["oracle"]
+    assert np.array_equal(a.visible, b.visible)
+    assert np.max(np.abs(a.x[:, :3] - b.x[:, :3])) < 0.05

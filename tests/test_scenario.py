@@ -68,6 +68,9 @@ BAD = [
      "speed_min_mps must not exceed"),
     ("lift cap without a wing", "name: x\nplanner: {kind: mpc, mpc: {lift_cap: true}}\n",
      "planner.mpc.lift_cap caps the planned normal force"),
+    ("oracle path on an estimate",
+     "name: x\nplanner: {kind: mpc, mpc: {target_path: oracle}}\nestimator: {kind: ukf}\n",
+     "planner.mpc.target_path: oracle plans on the target's true future"),
 ]
 
 

@@ -115,7 +115,8 @@ class MPCSpec(Spec):
         "(the IMM): the mean path the reward tracks -- its mean at constant velocity, widened "
         "by its speed and heading spread (as for the EKF and UKF), or its forecast's mixture "
         "mean and spread node by node. A lost target's sigma points come from the forecast "
-        "either way.")
+        "either way. 'oracle': the target's true future (with estimator.kind truth; a "
+        "diagnostic of what the prediction costs).")
     fallback: Literal[FALLBACKS] = Field(
         default(RecedingSettings, "fallback"), description="What flies when no candidate "
         "keeps the envelope: the baseline guidance (pursuit or orbit, bank and pitch at once) "

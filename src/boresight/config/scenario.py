@@ -92,6 +92,11 @@ class Scenario(Spec):
         why = check_jsbsim(self.plant, self.aircraft.mass_kg)
         if why is not None:
             raise ValueError(why)
+        if (self.planner.kind == "mpc" and self.planner.mpc.target_path == "oracle"
+                and self.estimator.kind != "truth"):
+            raise ValueError("planner.mpc.target_path: oracle plans on the target's true "
+                             "future (a diagnostic of the prediction): it needs "
+                             "estimator.kind: truth")
         if self.planner.mpc.lift_cap and self.plant.kind == "rigid-body":
             raise ValueError("planner.mpc.lift_cap caps the planned normal force at a wing's "
                              "lift: it needs plant.kind aerosonde or jsbsim (the rigid body "

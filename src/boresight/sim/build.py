@@ -38,6 +38,8 @@ def build_setup(sc: Scenario, on_build: Callable[[str], None] | None = None) -> 
     lift = plant.lift_curve() if hasattr(plant, "lift_curve") else None
     planner = build_planner(sc.planner, sc.objective, params, env, cam, sc.initial.altitude_m,
                             on_build, lift)
+    if sc.planner.kind == "mpc" and sc.planner.mpc.target_path == "oracle":
+        planner.oracle = target.state    # the true future: a diagnostic of the prediction
     wind_rng = np.random.default_rng([sc.seed, 2])
     wind = build_wind(sc.wind, sc.initial.airspeed_mps, sc.sim.dt_s, wind_rng)
     return Setup(name=sc.name, params=params, envelope=env, camera=cam, target=target,

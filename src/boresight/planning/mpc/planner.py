@@ -29,7 +29,7 @@ from boresight.estimation.base import Estimate
 from boresight.planning.base import Plan, Planner, SolverStats
 from boresight.planning.horizon import FixedHorizon, HorizonPolicy
 from boresight.planning.inner_loop import Setpoint
-from boresight.planning.mpc.recapture import is_lost, node_targets
+from boresight.planning.mpc.recapture import is_lost, node_targets, oracle_targets
 from boresight.planning.mpc.receding import (
     Candidate,
     Receding,
@@ -69,6 +69,8 @@ class MPCPlanner:
 
             fallback = BaselinePlanner(params, envelope, camera)
         self.fallback = fallback
+        #: the target's true motion, ``oracle(t) -> TargetState``, for ``target_path: oracle``
+        self.oracle: Callable[[float], TargetState] | None = None
         t0 = time.perf_counter()
         self.tr = Transcription(params, envelope, self.s, on_build)
         self.solvers = [Solvers(v, self.s.solver, self.tr, self.s.receding.accept_defect)
@@ -151,9 +153,14 @@ class MPCPlanner:
         recap = lost and estimate is not None and len(self.solvers) > 1
         var = self.solvers[1 if recap else 0]
         t_s, lens = tr.node_times()
-        path = node_targets(t, dt * np.r_[t_s, t_s[-1] + lens[-1]], target.predicted(t),
-                            estimate, s.recapture, recap, s.reward.tau_uncertainty,
-                            self.camera.fov, -float(x0[2]))
+        bounds = dt * np.r_[t_s, t_s[-1] + lens[-1]]
+        path = node_targets(t, bounds, target.predicted(t), estimate, s.recapture, recap,
+                            s.reward.tau_uncertainty, self.camera.fov, -float(x0[2]))
+        if s.recapture.path == "oracle":
+            if self.oracle is None:
+                raise ValueError("target_path 'oracle' needs the target's motion "
+                                 "(MPCPlanner.oracle)")
+            path = oracle_targets(self.oracle, t, bounds, path)
         rate = s.reward.tau_rate + path.tau_rate_extra
 
         def params(tau: float) -> np.ndarray:

@@ -31,7 +31,9 @@ the node end (``sum_i w_i sigma_i g_i``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -42,7 +44,8 @@ from boresight.planning.mpc.settings import RecaptureSettings
 from boresight.target import TargetState
 from boresight.target.model import predict_constant_velocity
 
-__all__ = ["is_lost", "node_targets", "sigma_positions", "tau_from_uncertainty"]
+__all__ = ["is_lost", "node_targets", "oracle_targets", "sigma_positions",
+           "tau_from_uncertainty"]
 
 
 def is_lost(t: float, estimate: Estimate | None, s: RecaptureSettings) -> bool:
@@ -91,6 +94,17 @@ def node_targets(t: float, bounds: np.ndarray, target: TargetState, estimate: Es
     rate = tau_from_uncertainty(k_tau, fov, height_m, estimate)
     return NodeTargets(path[:-1], vel, target.down, np.zeros(len(lens)), rho, sigma, weights,
                        tau_rate_extra=rate)
+
+
+def oracle_targets(truth: Callable[[float], TargetState], t: float, bounds: np.ndarray,
+                   path: NodeTargets) -> NodeTargets:
+    """``path`` with the target's true future in place of its prediction: positions at the node
+    starts ``t + bounds[:-1]`` and velocities over the nodes (chords), from the motion's
+    ``truth(t) -> TargetState`` (``planner.mpc.target_path: oracle``, a diagnostic: what the
+    planner would keep with a perfect prediction)."""
+    pos = np.array([[s.north, s.east] for s in (truth(t + float(b)) for b in bounds)])
+    return dataclasses.replace(path, pos=pos[:-1], vel=np.diff(pos, axis=0)
+                               / np.diff(bounds)[:, None])
 
 
 def sigma_positions(t: float, node_ends: np.ndarray, estimate: Estimate,

@@ -167,8 +167,9 @@ class RecedingSettings:
 #: what flies when no candidate keeps the envelope
 FALLBACKS = ("baseline", "rollout")
 
-#: the mean paths a manoeuvring filter's estimate can be planned against
-TARGET_PATHS = ("constant-velocity", "forecast")
+#: the mean paths a manoeuvring filter's estimate can be planned against (and the oracle: the
+#: target's true future, a diagnostic of what the prediction costs)
+TARGET_PATHS = ("constant-velocity", "forecast", "oracle")
 
 
 @dataclass(frozen=True)
@@ -190,7 +191,9 @@ class RecaptureSettings:
         (the IMM): ``"constant-velocity"`` -- its mean predicted by the paper's model, the
         reward widened by its speed and heading spread, as for the EKF and UKF -- or
         ``"forecast"`` -- the forecast's mixture mean and spread node by node. Either way the
-        sigma points of a lost target come from the forecast.
+        sigma points of a lost target come from the forecast. ``"oracle"``: the target's true
+        future, node by node (a diagnostic of what the prediction costs; the planner must be
+        given the target's motion, :attr:`MPCPlanner.oracle`).
     """
 
     enabled: bool = True
