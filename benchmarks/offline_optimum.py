@@ -188,8 +188,7 @@ def one(name: str, overrides: list[str], node_s: float, duration: float | None,
     bounds = start_bounds(tr, x0, params_for_tau(TAUS[0], False), node_s)
     rec = Receding(tr, setup.params, setup.envelope, s.receding)
     rec.wind = np.zeros(3) if wind is None else wind
-    va = float(np.clip(np.linalg.norm(x0[3:6]), setup.envelope.airspeed_min + 2,
-                       setup.envelope.airspeed_max - 2))
+    va = rec.rollout_airspeed(x0)
     starts = {"online flight": _from_run(run, setup, tr, node_s, wind)}
     for bank in s.receding.bank_guesses:
         starts[f"rollout {math.degrees(bank):+.0f} deg"] = rec.rollout(x0, node_s, bank, va)[0]
