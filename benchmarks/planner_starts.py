@@ -65,7 +65,8 @@ def one(args: tuple[str, str, list[str], dict[str, list[str]]]) -> dict:
     return {"scenario": name, "start": start, "fraction_in_view": m["fraction_in_view"],
             "failures": m["replan"]["failures"], "deadline_hits": hits,
             "median_ms": m["replan"]["median_ms"], "p95_ms": m["replan"]["p95_ms"],
-            "largest_excess": {k: v for k, v in m["envelope_violations"].items() if v > 0}}
+            "largest_excess": {k: v for k, v in m["envelope_violations"].items() if v > 0},
+            "tracking": m.get("tracking")}
 
 
 def main(argv: list[str] | None = None) -> int:
