@@ -190,3 +190,66 @@ def test_the_pursuit_guess_turns_back_toward_a_target_left_far_behind():
         p.receding.s = p.s.receding
         counts[on] = p.plan(0.0, x0, tgt).info["candidates"]
     assert counts[True] == counts[False] + 1
+
+
+def _fine_planner() -> MPCPlanner:
+    """Sub-steps short enough to see a roll overshoot of ~0.2 s (as the aero-* built-ins')."""
+    s = MPCSettings(transcription=TranscriptionSettings(nodes=12, substeps=3, fine_nodes=6),
+                    objective=Objective(method=1),
+                    solver=SolverSettings(jit=False, first_deadline_s=1e4))
+    return MPCPlanner(AircraftParams.aerosonde(), ENV, CAM, s, FixedHorizon(8.0))
+
+
+def _rolling(roll_deg: float, rate_degps: float) -> np.ndarray:
+    x = initial_state(north=-60.0, east=20.0, altitude=120.0, airspeed=24.0, heading=0.0)
+    x[6], x[9] = math.radians(roll_deg), math.radians(rate_degps)
+    return x
+
+
+def _planner_path(pl: MPCPlanner):
+    from boresight.planning.mpc.layout import NodeTargets
+
+    N = pl.tr.N
+    return NodeTargets(pos=np.zeros((N, 2)), vel=np.zeros((N, 2)), down=0.0,
+                       tau_extra=np.zeros(N), rho=np.zeros(N))
+
+
+def test_the_roll_a_start_cannot_stop_is_carried_on_in_the_model():
+    """At 41 deg of bank rolling outward at 45 deg/s, the plan's opposing roll and yaw moments
+    (half the envelope's 6 and 4 N m: p_dot = G3 l + G4 n = 3.84 rad/s^2 by eq. 4) stop it
+    near 41 + rate^2 / (2 p_dot) = 45.6 deg by hand (the turn's own terms move it a little):
+    beyond the tightened 43.5 deg. Rolling inward, the start's roll is returned as it is."""
+    from boresight.planning.mpc.recovery import roll_overshoot
+
+    pl = _fine_planner()
+    p = pl.tr.parameters(_rolling(41.0, 45.0), np.zeros(6), _planner_path(pl), 8.0 / 12,
+                         0.05, 0.0, CAM)
+    g = AircraftParams.aerosonde().gammas
+    hand = 41.0 + math.degrees(math.radians(45.0) ** 2 / (2.0 * (3.0 * g[2] + 2.0 * g[3])))
+    assert math.degrees(roll_overshoot(pl.tr, _rolling(41.0, 45.0), p)) == pytest.approx(
+        hand, abs=0.2)
+    assert roll_overshoot(pl.tr, _rolling(41.0, -45.0), p) == pytest.approx(math.radians(41.0))
+    assert roll_overshoot(pl.tr, _rolling(-41.0, -45.0), p) == pytest.approx(
+        -math.radians(hand), abs=math.radians(0.2))
+
+
+def test_a_start_rolling_into_its_limit_is_solved_with_the_overshoot_allowed(monkeypatch):
+    """From that start the NLP with the roll limit from the first sub-step is infeasible (below,
+    the check that this test can fail); with the unavoidable overshoot as the start's excess
+    it is solved, the allowance is the peak's excess over the envelope's own 45 deg, and a
+    start rolling inward keeps the transcription's bounds (the same arrays)."""
+    pl = _fine_planner()
+    plan = pl.plan(0.0, _rolling(41.0, 45.0), TARGET.state(0.0))
+    assert plan.stats.success, plan.stats.status
+    allow = pl.receding.bounds.allowance["roll_deg"]
+    assert 0.5 < allow < 1.1
+    assert np.degrees(np.max(plan.predicted_states[:, 6])) <= 45.0 + allow + 1e-3
+    inward = _fine_planner()
+    inward.plan(0.0, _rolling(41.0, -45.0), TARGET.state(0.0))
+    b, tr = inward.receding.bounds, inward.tr
+    assert b.ubg is tr.ubg and b.ubw is tr.ubw and b.allowance == {}
+    import boresight.planning.mpc.recovery as recovery
+
+    monkeypatch.setattr(recovery, "roll_overshoot", lambda tr, x0, p: float(x0[6]))
+    stuck = _fine_planner().plan(0.0, _rolling(41.0, 45.0), TARGET.state(0.0))
+    assert not stuck.stats.success and "Infeasible" in stuck.stats.status

@@ -187,9 +187,13 @@ class Receding:
         """Envelope check on sub-step states: (within the accept tolerances, total excess).
 
         A plan that starts outside a limit (a gust, an airframe whose lift needs more angle of
-        attack than the limit) is held to not going further out than its start ``x0``."""
+        attack than the limit) is held to not going further out than its start ``x0``, or than
+        the excess its start cannot avoid (this replan's ``bounds.allowance``)."""
         ex = self.env.excess(xsub.T)
         start = self.env.excess(np.asarray(x0, float)) if x0 is not None else {}
+        if x0 is not None and self.bounds is not None:   # what the start cannot avoid
+            for k, v in self.bounds.allowance.items():
+                start[k] = max(start.get(k, 0.0), v)
         s = self.s
         bad, total = 0.0, 0.0
         for k, v in ex.items():
