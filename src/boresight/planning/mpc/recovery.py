@@ -19,8 +19,8 @@ at 20-40 deg/s a few degrees short of the limit (the planner's moments, ``moment
 the envelope's, cannot stop it there) leaves no plan inside, and the solve runs to its
 iteration cap. So the start's roll is also carried on in the planner's own model
 (:func:`~boresight.aircraft.rk4_step`) with the roll and yaw moments the plan may use set to
-stop it as fast as they can, until it stops growing (:func:`roll_overshoot`), and a peak beyond the limit counts as the
-start's roll excess.
+stop it as fast as they can, until it stops growing (:func:`roll_overshoot`), and a peak
+beyond the limit counts as the start's roll excess.
 
 A start inside every limit gets the transcription's bounds unchanged (the same arrays), so a
 flight that never leaves its envelope is the same bit for bit. The candidates' check
@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from boresight.frames import euler_rates
 from boresight.planning.mpc.layout import INDEX, NG, X_SCALE
 
 if TYPE_CHECKING:
@@ -74,8 +75,8 @@ def roll_overshoot(tr: Transcription, x0: np.ndarray, p: np.ndarray) -> float:
     planner's model in its steady wind; ``x0``'s own roll if it is not rolling outward within
     20 deg of the tightened limit."""
     x = np.asarray(x0, dtype=float)
-    phi, theta, p_, q, r = x[6], x[7], x[9], x[10], x[11]
-    rate = p_ + math.tan(theta) * (q * math.sin(phi) + r * math.cos(phi))   # eq. 3
+    phi = float(x[6])
+    rate = float(np.asarray(euler_rates(x[6], x[7], x[9], x[10], x[11])).ravel()[0])  # eq. 3
     lim = tr.env.roll_max - tr.s.transcription.margin_angle
     if phi * rate <= 0.0 or abs(rate) < _ROLL_RATE_MIN or abs(phi) < lim - math.radians(20.0):
         return float(phi)
