@@ -103,3 +103,24 @@ def test_plan_tracking_finds_the_rigid_body_flying_its_plan_exactly(tmp_path):
     assert r["roll_error_rms_deg"] < 0.05 and r["xi_error_rms_deg"] < 0.05
     assert r["position_error_mean_m"] < 0.01
     assert r["first_node_out_unplanned"] == 0.0 and r["first_node_in_against_plan"] == 0.0
+
+
+def test_planner_starts_records_each_flights_envelope_and_inner_loop(tmp_path, monkeypatch):
+    """The four starts of the wing for 6 s: each flight's in-view fraction, fallbacks and the
+    inner loop's tracking (an airframe flies setpoints), and the summary is the mean of its
+    flights. (Imported by name: its worker processes unpickle its functions.)"""
+    monkeypatch.syspath_prepend(str(BENCH))
+    out = tmp_path / "starts.json"
+    mod = importlib.import_module("planner_starts")
+    assert mod.main(["--scenarios", "aero-sine", "-j", "1", "--set",
+                                         "duration_s=6", "--set", "planner.mpc.jit=false",
+                                         "--out", str(out)]) == 0
+    res = json.loads(out.read_text())
+    rs = [r for r in res["results"] if r["scenario"] == "aero-sine"]
+    assert len(rs) == 4 and {r["start"] for r in rs} >= {"scenario", "east-30"}
+    for r in rs:
+        assert 0.0 <= r["fraction_in_view"] <= 1.0 and r["failures"] >= 0
+        tr = r["tracking"]
+        assert 0.0 < tr["roll_rms_deg"] < 20.0 and 0.0 <= tr["surface_at_limit_fraction"] <= 1.0
+    assert res["summary"]["aero-sine"]["mean"] == pytest.approx(
+        np.mean([r["fraction_in_view"] for r in rs]))
