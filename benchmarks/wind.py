@@ -12,8 +12,8 @@ figures do not depend on the machine's load). The aerosonde flies with the envel
 turns), and so does the rigid body it is compared with; on that envelope a down-looking camera
 flies the turn-back planner settings of the aero-* built-ins (``TURN_BACK``), and on an
 airframe the planned normal force is capped at the wing's lift as the aero-* built-ins do
-(``LIFT_CAP``), a down camera on it the aero-* built-ins' 12-s horizon (``AIRFRAME_DOWN``;
-on the Aerosonde with their 60-deg bank limit, ``AEROSONDE_DOWN``)
+(``LIFT_CAP``), a down camera on it the aero-* built-ins' 12-s horizon (``AIRFRAME_DOWN``),
+the Aerosonde their 60-deg bank limit (``AEROSONDE_BANK``)
 and a side camera aero-side's fine near nodes and pursuit guess (``SIDE_FINE``);
 ``--set`` overrides come last (they win over all).
 ``--paper-envelope`` flies the rigid body with the paper's (15 m/s) as well.
@@ -45,8 +45,8 @@ TURN_BACK = ["planner.horizon={kind: fixed, fixed_s: 16}", "planner.mpc.nodes=20
 LIFT_CAP = ["planner.mpc.lift_cap=true"]
 #: a down camera on an airframe flies the aero-* built-ins' shorter horizon
 AIRFRAME_DOWN = ["planner.horizon.fixed_s=12"]
-#: and on the Aerosonde their 60-deg bank limit
-AEROSONDE_DOWN = ["aircraft.envelope.roll_max_deg=60"]
+#: the Aerosonde flies the aero-* built-ins' 60-deg bank limit (either camera)
+AEROSONDE_BANK = ["aircraft.envelope.roll_max_deg=60"]
 #: a side camera on an airframe flies aero-side's fine near nodes and pursuit guess
 SIDE_FINE = ["planner.mpc.fine_nodes=8", "planner.mpc.pursuit_guess=true"]
 WINDS = [(0.0, 0.0, "none")] + [(5.0, d, "light") for d in (0, 90, 180, 270)] + \
@@ -70,7 +70,9 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
             if load_scenario(scenario).camera.elevation_deg <= 45.0:
                 ov += SIDE_FINE
             else:
-                ov += AIRFRAME_DOWN + (AEROSONDE_DOWN if plant == "aerosonde" else [])
+                ov += AIRFRAME_DOWN
+            if plant == "aerosonde":
+                ov += AEROSONDE_BANK
     ov += list(extra)
     m = run_scenario(scenario, ov).metrics
     return {"scenario": scenario, "plant": plant, "wind_mps": speed, "from_deg": from_deg,

@@ -2,7 +2,9 @@
 # inner loop. Its envelope is the one the airframe can fly: it cannot fly level below
 # 18.7 m/s inside a 12-deg angle of attack (airspeed 20 m/s, alpha up to 15 deg, below the
 # 27-deg stall), and in coordinated flight its side force is a few newtons, so the planner
-# may not plan flat turns on side force (fy_max 3 N).
+# may not plan flat turns on side force (fy_max 3 N). Banks up to 60 deg (PX4's fixed-wing roll
+# limit FW_R_LIM: default 50, settable 35-65 or more): over 8 starts 0.952 -> 0.970 in view
+# against 45 deg, and in 10 m/s of wind no worse (README, "Turn-back planning for a wing").
 name: aero-side
 description: Side-looking camera with the MPC, flown by the Aerosonde with aerodynamics
 duration_s: 100
@@ -46,3 +48,4 @@ aircraft:
     airspeed_min_mps: 20
     alpha_max_deg: 15
     fy_max_N: 3
+    roll_max_deg: 60
