@@ -4,7 +4,7 @@
 # 27-deg stall), and in coordinated flight its side force is a few newtons, so the planner
 # may not plan flat turns on side force (fy_max 3 N). Banks up to 60 deg (PX4's fixed-wing roll
 # limit FW_R_LIM: default 50, settable 35-65 or more): over 8 starts 0.952 -> 0.970 in view
-# against 45 deg, and in 10 m/s of wind no worse (README, "Turn-back planning for a wing").
+# against 45 deg, and in wind +0.005 on average (README, "Turn-back planning for a wing").
 name: aero-side
 description: Side-looking camera with the MPC, flown by the Aerosonde with aerodynamics
 duration_s: 100
