@@ -3,9 +3,9 @@
 # 18.7 m/s inside a 12-deg angle of attack (airspeed 20 m/s, alpha up to 15 deg, below the
 # 27-deg stall), and in coordinated flight its side force is a few newtons, so the planner
 # may not plan flat turns on side force (fy_max 3 N). The down camera's turn-backs are flown
-# at up to 60 deg of bank (PX4's fixed-wing roll limit FW_R_LIM: default 50, settable 35-65 or more):
-# +0.055 / +0.066 in view against 45 deg over 8 starts each (README, "Turn-back planning for
-# a wing"; aero-side flies 60 too).
+# at up to 60 deg of bank (PX4's fixed-wing roll limit FW_R_LIM: default 50, settable 35-65
+# or more): +0.055 / +0.066 in view against 45 deg over 8 starts each (README, "Turn-back
+# planning for a wing"; aero-side flies 60 too).
 name: aero-straight
 description: Paper Fig. 6 straight target, flown by the Aerosonde with aerodynamics
 duration_s: 100

@@ -80,7 +80,8 @@ def roll_overshoot(tr: Transcription, x0: np.ndarray, p: np.ndarray) -> float:
     lim = tr.env.roll_max - tr.s.transcription.margin_angle
     if phi * rate <= 0.0 or abs(rate) < _ROLL_RATE_MIN or abs(phi) < lim - math.radians(20.0):
         return float(phi)
-    u = np.asarray(p[12:18], dtype=float).copy()
+    iu = INDEX["u_prev"]
+    u = np.asarray(p[iu:iu + 6], dtype=float).copy()
     f, (g3, g4) = tr.s.transcription.moment_fraction, tr.params.gammas[2:4]
     # the roll and yaw moments that decelerate the roll most (eq. 4: p_dot = G3 l + G4 n ...)
     u[3] = -math.copysign(f * tr.env.l_max, rate * g3)
