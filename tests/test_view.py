@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from boresight.camera import Camera, Mount, optical_axis_ned
-from boresight.view import fov_circle_px, grid_spacing, ground_grid_px, target_pixels
+from boresight.view import (
+    footprint,
+    footprints,
+    fov_circle_px,
+    grid_spacing,
+    ground_grid_px,
+    ground_grids_px,
+    target_pixels,
+)
 
 CAMS = [Camera(Mount(math.radians(90), 0.0), fov=math.radians(60)),
         Camera(Mount(math.radians(35), math.radians(80)), fov=math.radians(40), width_px=800,
@@ -90,3 +98,25 @@ def test_grid_spacing_is_round_and_gives_a_few_lines():
         s = grid_spacing(reach)
         assert 3 <= reach / s <= 12
         assert s / 10 ** math.floor(math.log10(s)) in (1.0, 2.0, 2.5, 5.0)
+
+
+@pytest.mark.parametrize("cam", CAMS)
+def test_many_poses_at_once_draw_what_each_pose_draws_alone(cam):
+    """The report draws every sample's footprint and grid in one batch: the poses of a batch
+    (whose grids differ in their number of lines, padded) must not change one another's."""
+    rng = np.random.default_rng(11)
+    poses = [_pose(rng) for _ in range(12)]
+    P, A = np.array([p for p, _ in poses]), np.array([a for _, a in poses])
+    spacing, reach = 40.0, 500.0
+    grids = ground_grids_px(P, A, cam, spacing, reach)
+    polys = footprints(P, A, cam, 16, max_range=reach)
+    assert len(grids) == len(poses) and polys.shape == (12, 16, 2)
+    lines = set()
+    for k, (p, att) in enumerate(poses):
+        alone = ground_grid_px(p, att, cam, spacing, reach)
+        # the same arithmetic; numpy's vector sine and cosine may round a batch's last bit
+        np.testing.assert_allclose(grids[k], alone, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(polys[k], footprint(p, att, cam, 16, max_range=reach),
+                                   rtol=1e-12, atol=1e-9)
+        lines.add(len(alone))
+    assert len(lines) > 1          # the batch did pad grids of different sizes

@@ -297,9 +297,10 @@ def _camera_messages(run: Run, pix: np.ndarray, spacing: float, reach: float) ->
     png64 = base64.b64encode(png).decode()
     z = f.z if f.z is not None else np.full((f.t.size, 2), np.nan)
     out: list[tuple] = []
+    ks = [int(min(round(t / run.info.dt), len(run.t) - 1)) for t in f.t.tolist()]
+    segs = view.ground_grids_px(run.x[ks, 0:3], run.x[ks, 6:9], cam, spacing, reach)
     for i, t in enumerate(f.t.tolist()):
-        k = int(min(round(t / run.info.dt), len(run.t) - 1))
-        x = run.x[k]
+        k = ks[i]
         stamp = _stamp(t)
         out.append((t, "/camera/calibration", {
             "timestamp": stamp, "frame_id": "camera", "width": cam.width_px,
@@ -310,8 +311,7 @@ def _camera_messages(run: Run, pix: np.ndarray, spacing: float, reach: float) ->
                                          "data": png64, "format": "png"}))
         kind = DETECTION_KINDS[int(f.kind[i])]
         det = (float(z[i, 0]), float(z[i, 1]), kind) if np.isfinite(z[i, 0]) else None
-        seg = view.ground_grid_px(x[0:3], x[6:9], cam, spacing, reach)
-        out.append((t, "/camera/annotations", _annotations(run, t, k, pix, seg, det)))
+        out.append((t, "/camera/annotations", _annotations(run, t, k, pix, segs[i], det)))
         err = f.mean[i, 0:2] - f.truth[i, 0:2]
         sd = np.sqrt(np.maximum(np.diag(f.cov[i])[0:2], 0.0))
         out.append((t, "/boresight/frame", {

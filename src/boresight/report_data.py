@@ -102,11 +102,10 @@ def _camera_view(run: Run, idx: np.ndarray) -> dict[str, Any]:
     x = run.x
     reach = view.view_reach(x[:, 0:3], cam)
     spacing = view.grid_spacing(reach)
-    fps, grids = [], []
-    for k in idx:
-        poly = view.footprint(x[k, 0:3], x[k, 6:9], cam, FOOTPRINT_RAYS, max_range=reach)
-        fps.append(_num(poly[:, ::-1], 1))                      # east, north pairs
-        grids.append(_num(view.ground_grid_px(x[k, 0:3], x[k, 6:9], cam, spacing, reach), 0))
+    polys = view.footprints(x[idx, 0:3], x[idx, 6:9], cam, FOOTPRINT_RAYS, max_range=reach)
+    fps = [_num(poly[:, ::-1], 1) for poly in polys]           # east, north pairs
+    grids = [_num(seg, 0) for seg in view.ground_grids_px(x[idx, 0:3], x[idx, 6:9], cam,
+                                                          spacing, reach)]
     pix = view.target_pixels(x[idx, 0:3], x[idx, 6:9], run.target[idx, 0:3], cam)
     return {"footprint": fps, "grid": grids, "grid_spacing_m": spacing,
             "pix_u": _num(pix[:, 0], 1), "pix_v": _num(pix[:, 1], 1)}

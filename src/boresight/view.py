@@ -16,7 +16,8 @@ import numpy as np
 
 from boresight.camera import Camera, optical_axis_ned, project_to_pixels
 
-__all__ = ["footprint", "fov_circle_px", "target_pixels", "grid_spacing", "ground_grid_px",
+__all__ = ["footprint", "footprints", "fov_circle_px", "target_pixels", "grid_spacing",
+           "ground_grid_px", "ground_grids_px",
            "view_reach", "NEAR_M"]
 
 #: ground lines closer to the camera plane than this (along the optical axis) are cut [m]
@@ -27,23 +28,34 @@ def footprint(p_uav: np.ndarray, attitude: np.ndarray, camera: Camera, n_rays: i
               max_range: float | None = None) -> np.ndarray:
     """Ground polygon (n_rays, 2) of the visibility cone, north/east [m]: the cone's edge
     rays (half-angle mu/2 about the optical axis, eq. 14) cut by the ground or the range
-    (``max_range``, default the camera's)."""
+    (``max_range``, default the camera's). One pose of :func:`footprints`."""
+    return footprints(np.asarray(p_uav, float)[None], np.asarray(attitude, float)[None], camera,
+                      n_rays, max_range)[0]
+
+
+def footprints(p_uav: np.ndarray, attitude: np.ndarray, camera: Camera, n_rays: int = 24,
+               max_range: float | None = None) -> np.ndarray:
+    """:func:`footprint` of ``K`` poses at once (positions and attitudes ``(K, 3)``):
+    ``(K, n_rays, 2)``."""
     fov = camera.fov
     reach = camera.max_range if max_range is None else max_range
-    a = np.asarray(optical_axis_ned(attitude, camera.mount), dtype=float)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    p_uav = np.asarray(p_uav, dtype=float)
+    att = np.asarray(attitude, dtype=float)
+    a = np.asarray(optical_axis_ned([att[:, 0], att[:, 1], att[:, 2]], camera.mount),
+                   dtype=float).T                                           # (K, 3)
+    helper = np.where((np.abs(a[:, 2]) < 0.9)[:, None], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
     e1 = np.cross(a, helper)
-    e1 /= np.linalg.norm(e1)
+    e1 /= np.sqrt(np.sum(e1 * e1, axis=1))[:, None]
     e2 = np.cross(a, e1)
     ang = np.linspace(0.0, 2.0 * np.pi, n_rays, endpoint=False)
     half = fov / 2.0
-    rays = (np.cos(half) * a[:, None]
-            + np.sin(half) * (np.cos(ang) * e1[:, None] + np.sin(ang) * e2[:, None]))
+    rays = (np.cos(half) * a[:, :, None]
+            + np.sin(half) * (np.cos(ang) * e1[:, :, None] + np.sin(ang) * e2[:, :, None]))
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(rays[2] > 1e-9, -p_uav[2] / rays[2], np.inf)
+        t = np.where(rays[:, 2] > 1e-9, -p_uav[:, 2, None] / rays[:, 2], np.inf)
     t = np.minimum(t, reach)
-    pts = p_uav[:, None] + rays * t
-    return pts[:2].T
+    pts = p_uav[:, :, None] + rays * t[:, None, :]                           # (K, 3, n)
+    return np.transpose(pts[:, :2], (0, 2, 1))
 
 
 def fov_circle_px(camera: Camera) -> tuple[float, float, float]:
@@ -79,22 +91,24 @@ def grid_spacing(reach_m: float) -> float:
 
 
 def _clip_near(p0: np.ndarray, p1: np.ndarray, depth0: np.ndarray, depth1: np.ndarray):
-    """Cut segments (K, 3) to depth >= NEAR_M; return the kept ends and a mask."""
+    """Cut segments (..., 3) to depth >= NEAR_M; return both ends (cut where needed) and
+    which segments have a part in front."""
     keep = (depth0 >= NEAR_M) | (depth1 >= NEAR_M)
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (NEAR_M - depth0) / (depth1 - depth0)
-        cut = p0 + (p1 - p0) * s[:, None]
-    q0 = np.where((depth0 < NEAR_M)[:, None], cut, p0)
-    q1 = np.where((depth1 < NEAR_M)[:, None], cut, p1)
-    return q0[keep], q1[keep]
+        cut = p0 + (p1 - p0) * s[..., None]
+    q0 = np.where((depth0 < NEAR_M)[..., None], cut, p0)
+    q1 = np.where((depth1 < NEAR_M)[..., None], cut, p1)
+    return q0, q1, keep
 
 
-def _clip_rect(seg: np.ndarray, width: float, height: float) -> np.ndarray:
-    """Liang-Barsky: segments (K, 4) ``u0 v0 u1 v1`` cut to the image rectangle."""
-    u0, v0, u1, v1 = seg.T
+def _clip_rect(seg: np.ndarray, width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
+    """Liang-Barsky: segments (..., 4) ``u0 v0 u1 v1`` cut to the image rectangle; returns
+    the cut segments and which have a part inside."""
+    u0, v0, u1, v1 = np.moveaxis(seg, -1, 0)
     du, dv = u1 - u0, v1 - v0
-    lo, hi = np.zeros(len(seg)), np.ones(len(seg))
-    ok = np.all(np.isfinite(seg), axis=1)
+    lo, hi = np.zeros(u0.shape), np.ones(u0.shape)
+    ok = np.all(np.isfinite(seg), axis=-1)
     for p, q in ((-du, u0), (du, width - u0), (-dv, v0), (dv, height - v0)):
         with np.errstate(divide="ignore", invalid="ignore"):
             r = q / p
@@ -102,37 +116,72 @@ def _clip_rect(seg: np.ndarray, width: float, height: float) -> np.ndarray:
         lo = np.where(p < 0, np.maximum(lo, r), lo)
         hi = np.where(p > 0, np.minimum(hi, r), hi)
     ok &= lo < hi
-    out = np.column_stack([u0 + lo * du, v0 + lo * dv, u0 + hi * du, v0 + hi * dv])
-    return out[ok]
+    return np.stack([u0 + lo * du, v0 + lo * dv, u0 + hi * du, v0 + hi * dv], axis=-1), ok
 
 
 def ground_grid_px(p_uav: np.ndarray, attitude: np.ndarray, camera: Camera, spacing: float,
                    reach_m: float) -> np.ndarray:
     """The ground grid (lines of constant north and east every ``spacing`` m within
     ``reach_m`` of the point below the aircraft) as the camera sees it: image segments
-    ``(K, 4)`` = ``u0 v0 u1 v1`` [px], cut to the image.
+    ``(K, 4)`` = ``u0 v0 u1 v1`` [px], cut to the image. One pose of :func:`ground_grids_px`.
 
     A straight ground line is a straight image line (pinhole), so each grid line is cut in
     front of the camera (depth along the optical axis of at least :data:`NEAR_M`) and its two
     ends are projected with :func:`boresight.camera.project_to_pixels`.
     """
+    return ground_grids_px(np.asarray(p_uav, float)[None], np.asarray(attitude, float)[None],
+                           camera, spacing, reach_m)[0]
+
+
+def _grid_lines(c: np.ndarray, spacing: float, reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Grid coordinates every ``spacing`` within ``reach_m`` of each ``c`` (K,): ``(K, L)``
+    padded with NaN, and which are lines."""
+    first = np.ceil((c - reach_m) / spacing)
+    count = np.floor((c + reach_m) / spacing) + 1 - first
+    j = np.arange(max(int(np.max(count)), 0))
+    valid = j[None, :] < count[:, None]
+    return np.where(valid, spacing * (first[:, None] + j[None, :]), np.nan), valid
+
+
+def ground_grids_px(p_uav: np.ndarray, attitude: np.ndarray, camera: Camera, spacing: float,
+                    reach_m: float) -> list[np.ndarray]:
+    """:func:`ground_grid_px` of ``K`` poses at once (positions and attitudes ``(K, 3)``):
+    one ``(S_k, 4)`` array of image segments per pose (north lines first, then east lines)."""
     p_uav = np.asarray(p_uav, dtype=float)
-    n0, e0 = p_uav[0], p_uav[1]
-    ns = spacing * np.arange(math.ceil((n0 - reach_m) / spacing),
-                             math.floor((n0 + reach_m) / spacing) + 1)
-    es = spacing * np.arange(math.ceil((e0 - reach_m) / spacing),
-                             math.floor((e0 + reach_m) / spacing) + 1)
-    lo_n, hi_n, lo_e, hi_e = n0 - reach_m, n0 + reach_m, e0 - reach_m, e0 + reach_m
-    p0 = np.vstack([np.column_stack([ns, np.full_like(ns, lo_e), np.zeros_like(ns)]),
-                    np.column_stack([np.full_like(es, lo_n), es, np.zeros_like(es)])])
-    p1 = np.vstack([np.column_stack([ns, np.full_like(ns, hi_e), np.zeros_like(ns)]),
-                    np.column_stack([np.full_like(es, hi_n), es, np.zeros_like(es)])])
-    a = np.asarray(optical_axis_ned(np.asarray(attitude, float), camera.mount), dtype=float)
-    q0, q1 = _clip_near(p0, p1, (p0 - p_uav) @ a, (p1 - p_uav) @ a)
-    if len(q0) == 0:
-        return np.zeros((0, 4))
+    att = np.asarray(attitude, dtype=float)
+    K = len(p_uav)
+    if K == 0:
+        return []
+    n0, e0 = p_uav[:, 0:1], p_uav[:, 1:2]
+    ns, ok_n = _grid_lines(p_uav[:, 0], spacing, reach_m)
+    es, ok_e = _grid_lines(p_uav[:, 1], spacing, reach_m)
+    Ln, Le = ns.shape[1], es.shape[1]
+
+    def ends(side: float) -> np.ndarray:       # (K, Ln + Le, 3): one end of every line
+        north = np.stack([ns, np.broadcast_to(e0 + side * reach_m, (K, Ln)), np.zeros((K, Ln))],
+                         axis=-1)
+        east = np.stack([np.broadcast_to(n0 + side * reach_m, (K, Le)), es, np.zeros((K, Le))],
+                        axis=-1)
+        return np.concatenate([north, east], axis=1)
+
+    p0, p1 = ends(-1.0), ends(+1.0)
+    a = np.asarray(optical_axis_ned([att[:, 0], att[:, 1], att[:, 2]], camera.mount),
+                   dtype=float).T                                           # (K, 3)
+
+    def depth(p: np.ndarray) -> np.ndarray:
+        d = p - p_uav[:, None, :]
+        return d[..., 0] * a[:, None, 0] + d[..., 1] * a[:, None, 1] + d[..., 2] * a[:, None, 2]
+
+    q0, q1, keep = _clip_near(p0, p1, depth(p0), depth(p1))
+    keep &= np.concatenate([ok_n, ok_e], axis=1)
     cx, cy = camera.principal_point
-    ends = np.hstack([q0, q1]).reshape(-1, 3).T           # (3, 2K): both ends of each line
-    uv = project_to_pixels(p_uav, attitude, ends, camera.mount, camera.focal_px, cx, cy)
-    seg = np.asarray(uv, dtype=float).T.reshape(-1, 4)
-    return _clip_rect(seg, float(camera.width_px), float(camera.height_px))
+    pts = np.stack([q0, q1], axis=2).reshape(K, -1, 3)                       # (K, 2S, 3)
+    pose = [p_uav[:, i, None] for i in range(3)]
+    with np.errstate(invalid="ignore"):    # padding and lines wholly behind: masked below
+        uv = project_to_pixels(pose, [att[:, i, None] for i in range(3)],
+                               [pts[..., i] for i in range(3)], camera.mount, camera.focal_px,
+                               cx, cy)
+    seg = np.moveaxis(np.asarray(uv, dtype=float), 0, -1).reshape(K, -1, 4)
+    seg, inside = _clip_rect(seg, float(camera.width_px), float(camera.height_px))
+    keep &= inside
+    return [seg[k][keep[k]] for k in range(K)]
