@@ -28,6 +28,7 @@ from boresight.link.timesync import TimeSync  # noqa: E402
 from boresight.link.wire import (  # noqa: E402
     Home,
     attitude_target_msg,
+    connect,
     detection_msg,
     euler_to_quaternion,
     mavlink,
@@ -245,3 +246,25 @@ def test_rigid_body_thrust_is_the_airspeed_demand_over_the_envelope():
         assert airspeed_demand(thrust_for_airspeed(v, env), env) == pytest.approx(v)
     assert thrust_for_airspeed(env.airspeed_min - 5, env) == 0.0
     assert thrust_for_airspeed(env.airspeed_max + 5, env) == 1.0
+
+
+@pytest.mark.parametrize("url, says", [
+    ("udpout:127.0.0.1:70000", "outside 1-65535"), ("udpin:127.0.0.1:-5", "outside 1-65535"),
+    ("tcpin:127.0.0.1:0", "outside 1-65535"), ("udpout:127.0.0.1:abc", "is not a number"),
+    ("udpout:999.1.1.1:14560", "is not an IPv4 address"), ("udpin:14550", "HOST:PORT"),
+    ("udp-out:1.2.3.4:5", "not a MAVLink connection string"),
+])
+def test_a_bad_connection_string_is_refused_with_what_is_wrong(url, says):
+    with pytest.raises(ValueError, match=says):
+        connect(url, 1, 191)
+
+
+def test_a_good_connection_string_opens_a_link():
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:   # a free UDP port
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    conn = connect(f"udpin:127.0.0.1:{port}", 1, 191)
+    assert conn.port.getsockname()[1] == port
+    conn.close()

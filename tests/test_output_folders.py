@@ -140,6 +140,17 @@ def test_run_out_at_a_file_is_refused(tmp_path, where):
     assert (tmp_path / "afile").read_text() == "keep me\n"
 
 
+@pytest.mark.skipif(not bio.os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_an_out_where_nothing_can_be_written_is_refused_before_the_run():
+    """A permission bit does not tell (root may write anywhere but on /proc): the folder is
+    tried before the run, one line and exit 2 instead of a failure at the end."""
+    with pytest.raises(bio.OutputFolderError, match="cannot create '/proc/bsx/run': cannot "
+                                                    "write in '/proc'"):
+        bio.check_output_dir(bio.Path("/proc/bsx/run"), "run")
+    r = cli("run", "straight", "--no-figures", "--set", "duration_s=2", "--out", "/proc/bsx")
+    assert r.returncode == 2 and "cannot write in '/proc'" in one_error_line(r)
+
+
 def test_run_folder_is_marked_and_a_run_does_not_replace_a_sweep(tmp_path):
     out = tmp_path / "o"
     r = cli("run", "straight", "--no-figures", "--set", "duration_s=2", "--out", out)

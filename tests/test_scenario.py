@@ -55,8 +55,18 @@ BAD = [
     ("bad planner mode", "name: x\nplanner: {baseline: {mode: spiral}}\n",
      "planner.baseline.mode:"),
     ("inconsistent envelope", "name: x\naircraft: {envelope: {airspeed_min_mps: 40}}\n",
-     "airspeed_min_mps must be below"),
-    ("start outside envelope", "name: x\ninitial: {altitude_m: 20}\n", "initial.altitude_m"),
+     "airspeed_min_mps (40) must be below airspeed_max_mps (32)"),
+    ("start outside envelope", "name: x\ninitial: {altitude_m: 20}\n",
+     "initial.altitude_m (20) must lie within the envelope's altitude limits, 40-300 m"),
+    ("misspelt setting", "name: x\ncamera: {elevaton_deg: 60}\n",
+     "camera.elevaton_deg: unknown setting; did you mean elevation_deg?"),
+    ("unknown setting, far from any", "name: x\nwind: {zzz: 1}\n",
+     "wind.zzz: unknown setting; allowed: "),
+    ("a section given a number", "name: x\ncamera: 60\n",
+     "camera: expected a section of settings (key: value) (got 60)"),
+    ("a key given twice", "name: x\nduration_s: 5\nduration_s: 7\n",
+     "the key 'duration_s' is given twice"),
+    ("an empty file", "", "is empty: expected a mapping of settings"),
     ("replan faster than plant", "name: x\nplanner: {replan_period_s: 0.001}\n",
      "replan_period_s"),
     ("not a mapping", "- a\n- b\n", "expected a mapping"),
@@ -88,6 +98,9 @@ def test_missing_file_and_bad_override():
         load_scenario("does/not/exist.yaml")
     with pytest.raises(ScenarioError, match="expected key.path=value"):
         load_scenario("straight", ["camera.elevation_deg"])
+    with pytest.raises(ScenarioError, match=r"a list's items cannot be set one by one; set the "
+                                            r"whole list: --set 'wind.gusts=\[...\]'"):
+        load_scenario("straight", ["wind.gusts.0.start_s=1"])
     with pytest.raises(ScenarioError, match="camera.elevation_deg is not a section"):
         load_scenario("straight", ["camera.elevation_deg.x=3"])
     with pytest.raises(ScenarioError, match="camera.fov_deg"):
@@ -151,3 +164,24 @@ def test_moved_setting_names_its_new_place():
     with pytest.raises(ScenarioError) as info:
         load_scenario("straight", ["estimator.sigma_px=3"])
     assert "moved to sensor.sigma_px" in str(info.value)
+
+
+def test_a_folder_and_a_kind_change_the_base_does_not_fit_are_refused(tmp_path):
+    with pytest.raises(ScenarioError, match="is a folder, not a YAML file"):
+        load_scenario(str(tmp_path))
+    # the straight target's north_m/east_m/heading_deg are not waypoint settings
+    with pytest.raises(ScenarioError, match=r"other settings \(north_m, east_m, heading_deg\) "
+                                            r"are those of kind 'straight'"):
+        load_scenario("straight", ["target.kind=waypoints"])
+    with pytest.raises(ScenarioError, match=r"target.path: no built-in track 'nosuch' "
+                                            r"\(known: sample_track"):
+        load_scenario("straight", ["target={kind: recorded, path: 'builtin:nosuch'}"])
+
+
+def test_a_file_name_that_cannot_name_the_run_says_so(tmp_path):
+    path = tmp_path / "bad name!.yaml"
+    path.write_text("duration_s: 1\n")
+    with pytest.raises(ScenarioError, match="its file name 'bad name!' cannot name the run"):
+        load_scenario(str(path))
+    path.write_text("name: fine\nduration_s: 1\n")
+    assert load_scenario(str(path)).name == "fine"

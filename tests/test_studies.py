@@ -123,6 +123,43 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     assert not list((tmp_path / "o" / "cases").glob("*"))
 
 
+def test_a_sweep_that_cannot_run_writes_nothing(tmp_path):
+    """A malformed or unreachable scheduler and a --set no case validates with: exit 2, one
+    line, no folder."""
+    from boresight.studies.dask_local import free_port
+
+    app = typer.Typer()
+    app.command()(sweep)
+    study = write(tmp_path, "name: s\nbase: straight\ngrid: {camera.elevation_deg: [60, 90]}\n"
+                            "overrides: ['duration_s=2']\n")
+    out = tmp_path / "o"
+    for args, says in (
+            (["--scheduler", "notaurl"], "the Dask scheduler address 'notaurl' is not HOST:PORT"),
+            (["--scheduler", f"tcp://127.0.0.1:{free_port()}"], "cannot reach the Dask"),
+            (["--set", "duration_s=abc", "-j", "0"],
+             "study 's': no case validates, nothing written: scenario 'straight': duration_s:")):
+        r = CliRunner().invoke(app, [study, "--out", str(out), "--no-figures", *args])
+        assert r.exit_code == 2 and r.output.startswith(f"error: {says}"), (args, r.output)
+        assert not out.exists(), args
+
+
+def test_another_studys_folder_is_refused_and_dry_run_says_why_a_case_is_invalid(tmp_path):
+    app = typer.Typer()
+    app.command()(sweep)
+    a = write(tmp_path, "name: a\nbase: straight\ngrid: {camera.elevation_deg: [60, 500]}\n"
+                        "overrides: ['duration_s=1']\n", "a.yaml")
+    b = write(tmp_path, "name: b\nbase: straight\noverrides: ['duration_s=1']\n", "b.yaml")
+    r = CliRunner().invoke(app, [a, "--dry-run"])
+    assert r.exit_code == 0 and "camera.elevation_deg: Input should be less than or equal to" \
+        in " ".join(r.output.split())
+    out = tmp_path / "o"
+    assert CliRunner().invoke(app, [a, "--out", str(out), "-j", "0", "--no-figures"]).exit_code == 1
+    before = sorted(p.name for p in out.rglob("*"))
+    r = CliRunner().invoke(app, [b, "--out", str(out), "-j", "0", "--no-figures"])
+    assert r.exit_code == 2 and "holds the sweep of study 'a', not 'b'" in r.output
+    assert sorted(p.name for p in out.rglob("*")) == before
+
+
 def test_a_folder_in_use_by_another_sweep_is_refused(tmp_path):
     import fcntl
 

@@ -88,11 +88,11 @@ def _prepare(scenario: str | None, set_: list[str] | None, out: Path | None, suf
 
 
 def _connect(url: str, component: int):
-    from boresight.link.wire import connect
+    from boresight.link.wire import LinkUnavailable, connect
 
     try:
         return connect(url, 1, component)
-    except ValueError as exc:
+    except (ValueError, LinkUnavailable) as exc:
         _fail(str(exc))
 
 

@@ -61,6 +61,8 @@ def sweep(
         cases = expand_cases(st)
     except StudyError as exc:
         _fail(str(exc))
+    if cases and not any(c.valid for c in cases):   # the base or a --set: nothing could run
+        _fail(f"study {st.name!r}: no case validates, nothing written: {cases[0].error}")
     if scheduler and workers is not None:
         _fail("--workers is for the local pool; the Dask cluster's workers are its own")
     out_dir = out or Path("sweeps") / st.name
@@ -144,6 +146,11 @@ def _print_cases(console, st, cases, out_dir: Path) -> None:
                   *(f"{c.sampled[k]:g}" for k in st.random_initial),
                   res["status"] if res else ("invalid" if not c.valid else "-"))
     console.print(t)
+    bad = [c for c in cases if not c.valid]
+    for c in bad[:5]:
+        console.print(f"[red]invalid[/] {c.case_id}: {c.error}")
+    if len(bad) > 5:
+        console.print(f"... and {len(bad) - 5} more invalid cases")
 
 
 def _print_report(console, st, report) -> None:

@@ -117,6 +117,18 @@ def _unmarked_is_ours(folder: Path, kind: str, names: set[str]) -> bool:
                and (folder / n).is_file() and not (folder / n).is_symlink() for n in names)
 
 
+def _check_writable(folder: Path, shown: str) -> None:
+    """Raise :class:`OutputFolderError` unless a file can be made in ``folder`` (tried: a
+    permission bit does not tell, e.g. for root on a read-only or virtual file system)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".boresight-probe.", dir=folder)
+    except OSError as exc:
+        raise OutputFolderError(f"cannot create {shown!r}: cannot write in {str(folder)!r} "
+                                f"({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 def check_output_dir(final: Path, kind: str) -> None:
     """Raise :class:`OutputFolderError` unless boresight may write ``final`` as a ``kind``
     folder: it does not exist (and can be created), is an empty folder, or is a boresight
@@ -139,6 +151,7 @@ def check_output_dir(final: Path, kind: str) -> None:
         if not parent.is_dir():
             raise OutputFolderError(f"cannot create {shown!r}: {str(parent)!r} is a file, "
                                     "not a folder")
+        _check_writable(parent, shown)
         return
     if not final.is_dir():
         raise OutputFolderError(f"{shown!r} is a file, not a boresight output folder; "
@@ -149,6 +162,7 @@ def check_output_dir(final: Path, kind: str) -> None:
         raise OutputFolderError(f"{shown!r}: cannot read the folder "
                                 f"({exc.strerror or exc})") from None
     if not names:
+        _check_writable(final, shown)
         return
     found = folder_kind(final)
     if found == kind:

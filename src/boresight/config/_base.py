@@ -17,14 +17,15 @@ from typing import Annotated, Any
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
-__all__ = ["Spec", "ScenarioError", "OutputName", "default", "build_dataclass", "spec_to_si"]
+__all__ = ["Spec", "ScenarioError", "OutputName", "output_name", "default", "build_dataclass",
+           "spec_to_si"]
 
 
 class ScenarioError(ValueError):
     """A scenario could not be read or is invalid; the message is one line naming the field."""
 
 
-def _output_name(name: str) -> str:
+def output_name(name: str) -> str:
     # the name becomes a folder (runs/<name>, sweeps/<name>): '.', '..' or '.x' would be the
     # parent folder itself, its parent or a hidden folder
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.\-]*", name):
@@ -35,7 +36,7 @@ def _output_name(name: str) -> str:
 
 #: A scenario or study name: it names the output folder, so it must start with a letter or
 #: digit (refusing '.', '..' and hidden names) and hold only letters, digits, '_', '.', '-'.
-OutputName = Annotated[str, Field(min_length=1, max_length=80), AfterValidator(_output_name)]
+OutputName = Annotated[str, Field(min_length=1, max_length=80), AfterValidator(output_name)]
 
 
 class Spec(BaseModel):

@@ -59,9 +59,11 @@ class EnvelopeSpec(Spec):
     @model_validator(mode="after")
     def _ordered(self) -> EnvelopeSpec:
         if self.airspeed_min_mps >= self.airspeed_max_mps:
-            raise ValueError("airspeed_min_mps must be below airspeed_max_mps")
+            raise ValueError(f"airspeed_min_mps ({self.airspeed_min_mps:g}) must be below "
+                             f"airspeed_max_mps ({self.airspeed_max_mps:g})")
         if self.altitude_min_m >= self.altitude_max_m:
-            raise ValueError("altitude_min_m must be below altitude_max_m")
+            raise ValueError(f"altitude_min_m ({self.altitude_min_m:g}) must be below "
+                             f"altitude_max_m ({self.altitude_max_m:g})")
         return self
 
 

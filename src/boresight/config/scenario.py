@@ -16,11 +16,17 @@ from typing import Any
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from boresight.config._base import OutputName, ScenarioError, Spec
+from boresight.config._base import OutputName, ScenarioError, Spec, output_name
 from boresight.config.aircraft import AircraftSpec, InitialState
 from boresight.config.camera import CameraSpec
 from boresight.config.estimator import EstimatorSpec
-from boresight.config.loader import apply_overrides, format_validation_error, read_settings_source
+from boresight.config.loader import (
+    apply_overrides,
+    fields_at,
+    format_validation_error,
+    parse_override,
+    read_settings_source,
+)
 from boresight.config.objective import ObjectiveSpec
 from boresight.config.planner import PlannerSpec
 from boresight.config.plant import PlantSpec, check_envelope, check_jsbsim
@@ -105,10 +111,13 @@ class Scenario(Spec):
             return self
         env = self.aircraft.envelope
         if not env.altitude_min_m <= self.initial.altitude_m <= env.altitude_max_m:
-            raise ValueError("initial.altitude_m must lie within the envelope's altitude limits")
+            raise ValueError(f"initial.altitude_m ({self.initial.altitude_m:g}) must lie within "
+                             f"the envelope's altitude limits, {env.altitude_min_m:g}-"
+                             f"{env.altitude_max_m:g} m (aircraft.envelope)")
         if not env.airspeed_min_mps <= self.initial.airspeed_mps <= env.airspeed_max_mps:
-            raise ValueError("initial.airspeed_mps must lie within the envelope's airspeed "
-                             "limits")
+            raise ValueError(f"initial.airspeed_mps ({self.initial.airspeed_mps:g}) must lie "
+                             f"within the envelope's airspeed limits, {env.airspeed_min_mps:g}-"
+                             f"{env.airspeed_max_mps:g} m/s (aircraft.envelope)")
         mass = self.aircraft.mass_kg or 13.5
         why = check_envelope(self.plant, mass, env.airspeed_min_mps,
                              math.radians(env.alpha_max_deg))
@@ -152,7 +161,28 @@ def _validate(data: dict[str, Any], label: str) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ScenarioError(f"scenario {label!r}: {format_validation_error(exc)}") from None
+        raise ScenarioError(f"scenario {label!r}: "
+                            f"{format_validation_error(exc, Scenario)}") from None
+
+
+def _check_kind_change(data: dict[str, Any], overrides: list[str], label: str) -> None:
+    """``--set target.kind=K`` on a base whose target is of another kind: where the base's
+    other target settings are not settings of kind K, say to give the whole section."""
+    base = data.get("target")
+    if not isinstance(base, dict):
+        return
+    for text in overrides:
+        parts, value = parse_override(text)
+        if parts == ["target", "kind"] and value != base.get("kind", "straight"):
+            allowed = fields_at(Scenario, ("target", value)) or []
+            rest = [k for k in base if k not in allowed and not any(
+                parse_override(o)[0][:2] == ["target", k] for o in overrides)]
+            if allowed and rest:
+                raise ScenarioError(
+                    f"scenario {label!r}: --set {text!r}: the target's other settings "
+                    f"({', '.join(rest)}) are those of kind {base.get('kind', 'straight')!r}; "
+                    f"give the whole section instead, e.g. --set 'target={{kind: {value}, "
+                    "...}'")
 
 
 def load_scenario(source: str | None = None, overrides: list[str] | None = None) -> Scenario:
@@ -160,8 +190,17 @@ def load_scenario(source: str | None = None, overrides: list[str] | None = None)
     overrides and validate. Relative recorded-track paths are made absolute here and the track
     is checked to load and to last the run."""
     data, label, base = _read_raw(source or DEFAULT_SCENARIO)
+    _check_kind_change(data, list(overrides or []), label)
     data = apply_overrides(data, list(overrides or []))
-    data.setdefault("name", Path(label).stem if base else label)
+    if "name" not in data and base is not None:
+        data["name"] = stem = Path(label).stem
+        try:
+            output_name(stem)
+        except ValueError:
+            raise ScenarioError(f"scenario {label!r}: the file has no name: and its file name "
+                                f"{stem!r} cannot name the run (a letter or digit first, then "
+                                "letters, digits, '_', '.', '-'): give name: in the file") from None
+    data.setdefault("name", label)
     sc = _validate(data, label)
     if isinstance(sc.target, RecordedTarget):
         sc = sc.model_copy(update={"target": resolve_track(sc.target, base, label,

@@ -164,7 +164,15 @@ def needs_extra(spec: TargetSpec) -> str | None:
 
 
 def builtin_track_path(name: str) -> Path:
-    ref = resources.files("boresight") / "target" / "data" / f"{name}.csv"
+    """The bundled track ``name`` (TrackFileError naming the bundled ones if there is none)."""
+    from boresight.target.recorded import TrackFileError
+
+    folder = resources.files("boresight") / "target" / "data"
+    ref = folder / f"{name}.csv"
+    if not ref.is_file():
+        known = sorted(str(f.name)[:-4] for f in folder.iterdir() if str(f.name).endswith(".csv"))
+        raise TrackFileError(f"no built-in track {name!r} (known: {', '.join(known)}; "
+                             "with format ais: ais-nyharbor)")
     return Path(str(ref))
 
 

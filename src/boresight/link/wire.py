@@ -15,6 +15,7 @@ Conventions (MAVLink common message set):
 
 from __future__ import annotations
 
+import ipaddress
 import math
 import os
 from dataclasses import dataclass
@@ -72,6 +73,8 @@ def connect(url: str, source_system: int, source_component: int) -> Any:
         raise ValueError(f"{url!r} is not a MAVLink connection string (udpin:HOST:PORT, "
                          "udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device "
                          "/dev/ttyX,BAUD)")
+    if url.startswith(_SCHEMES):
+        _check_address(url)
     mavutil, _ = mavlink()
     device, baud = url, 115200
     if "," in url and not url.startswith(_SCHEMES):
@@ -84,8 +87,31 @@ def connect(url: str, source_system: int, source_component: int) -> Any:
         return mavutil.mavlink_connection(device, baud=baud, source_system=source_system,
                                           source_component=source_component, dialect=DIALECT,
                                           autoreconnect=True, udp_timeout=2)
-    except (OSError, ValueError) as exc:
+    except ImportError as exc:     # a serial device needs pyserial (in the mavlink extra)
+        raise LinkUnavailable(f"the serial link {device!r} needs {exc.name or 'pyserial'}: "
+                              "pip install 'boresight[mavlink]'") from None
+    except (OSError, ValueError, OverflowError) as exc:
         raise ValueError(f"cannot open the MAVLink connection {url!r}: {exc}") from None
+
+
+def _check_address(url: str) -> None:
+    """``SCHEME:HOST:PORT`` with a port 1-65535 and, when the host is written as numbers, a
+    valid IPv4 address (names are left to the resolver). Raises ValueError naming the part."""
+    scheme, _, rest = url.partition(":")
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host:
+        raise ValueError(f"{url!r}: expected {scheme}:HOST:PORT, e.g. {scheme}:127.0.0.1:14550")
+    try:
+        number = int(port)
+    except ValueError:
+        raise ValueError(f"{url!r}: the port {port!r} is not a number (1-65535)") from None
+    if not 1 <= number <= 65535:
+        raise ValueError(f"{url!r}: the port {number} is outside 1-65535")
+    if all(part.isdigit() for part in host.split(".")):
+        try:
+            ipaddress.IPv4Address(host)
+        except ValueError:
+            raise ValueError(f"{url!r}: {host!r} is not an IPv4 address") from None
 
 
 # --- attitude ---------------------------------------------------------------------------------

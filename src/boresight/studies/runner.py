@@ -144,6 +144,7 @@ class DaskExecutor:
             from distributed import Client
         except ImportError:
             raise SweepError("--scheduler needs Dask: pip install 'boresight[dask]'") from None
+        _check_address(self.address)
         try:
             self._client = Client(self.address, timeout=self._timeouts[0],
                                   set_as_default=False)
@@ -180,6 +181,17 @@ class DaskExecutor:
         if self._client is not None and self._futures:
             with contextlib.suppress(Exception):
                 self._client.cancel(self._futures)
+
+
+def _check_address(address: str) -> None:
+    """``HOST:PORT`` or ``SCHEME://HOST:PORT`` (a port 1-65535), checked before Dask sees it
+    (a client that fails on a malformed address lingers and times out at exit)."""
+    scheme, sep, rest = address.rpartition("://")
+    host, colon, port = rest.rpartition(":")
+    if (sep and scheme not in ("tcp", "tls", "ws", "wss", "ucx")) or not colon or not host \
+            or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise SweepError(f"the Dask scheduler address {address!r} is not HOST:PORT or "
+                         "tcp://HOST:PORT (a port 1-65535), e.g. tcp://127.0.0.1:8786")
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None):
@@ -235,11 +247,22 @@ def run_sweep(study: Study, out: Path, *, workers: int | None = None,
     """
     wall0 = time.perf_counter()
     out = Path(out)
-    check_sweep_folder(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_sweep_folder(out, study.name)
     cases = expand_cases(study) if cases is None else cases
     report = SweepReport(out=out, total=len(cases))
     notify = progress or (lambda event, info: None)
+    ex = executor if executor is not None else make_executor(workers, scheduler)
+    # the executor (a Dask scheduler may be unreachable) before anything is written
+    with ex if any(c.valid for c in cases) else contextlib.nullcontext():
+        out.mkdir(parents=True, exist_ok=True)
+        _sweep_into(study, out, cases, ex, figures, retry_failed, report, notify)
+    report.wall_time_s = time.perf_counter() - wall0
+    return report
+
+
+def _sweep_into(study: Study, out: Path, cases: list[Case], ex: Any, figures: bool,
+                retry_failed: bool, report: SweepReport, notify: Progress) -> None:
+    """:func:`run_sweep` once its executor is up: record the cases, then the summary."""
     with _locked(out):
         mark_sweep_folder(out)
         remove_stale(out)
@@ -248,29 +271,27 @@ def run_sweep(study: Study, out: Path, *, workers: int | None = None,
         todo = [c for c in cases if c.case_id not in done]
         report.skipped = len(cases) - len(todo)
         runnable = [c for c in todo if c.valid]
-        ex = executor if executor is not None else make_executor(workers, scheduler)
-        with ex if runnable else contextlib.nullcontext():  # connects before anything runs
-            notify("start", {"total": len(cases), "skipped": report.skipped,
-                             "executor": getattr(ex, "name", type(ex).__name__)})
+        notify("start", {"total": len(cases), "skipped": report.skipped,
+                         "executor": getattr(ex, "name", type(ex).__name__)})
+        try:
+            for c in todo:
+                if not c.valid:  # recorded at once, nothing to run
+                    _record(out, c, execute_case(c), report, notify)
             try:
-                for c in todo:
-                    if not c.valid:  # recorded at once, nothing to run
-                        _record(out, c, execute_case(c), report, notify)
-                try:
-                    for case, outcome, err in (ex.map(execute_case, runnable) if runnable
-                                               else ()):
-                        if err is not None:
-                            report.lost += 1
-                            msg = f"{type(err).__name__}: {err}"
-                            report.lost_errors.append(msg)
-                            notify("lost", {"case_id": case.case_id, "error": msg})
-                        else:
-                            _record(out, case, outcome, report, notify)
-                except BaseException:
-                    ex.cancel()
-                    raise
-            except KeyboardInterrupt:
-                report.interrupted = True
+                for case, outcome, err in (ex.map(execute_case, runnable) if runnable
+                                           else ()):
+                    if err is not None:
+                        report.lost += 1
+                        msg = f"{type(err).__name__}: {err}"
+                        report.lost_errors.append(msg)
+                        notify("lost", {"case_id": case.case_id, "error": msg})
+                    else:
+                        _record(out, case, outcome, report, notify)
+            except BaseException:
+                ex.cancel()
+                raise
+        except KeyboardInterrupt:
+            report.interrupted = True
         rows = summary_rows(cases, out)
         report.counts = {s: sum(r["status"] == s for r in rows)
                          for s in ("ok", "failed", "invalid", "pending")}
@@ -284,8 +305,6 @@ def run_sweep(study: Study, out: Path, *, workers: int | None = None,
         report.written.append(write_sweep_report(
             out, study.name, rows,
             [*study.grid, *(["variant"] if study.variants else []), *study.random_initial]))
-    report.wall_time_s = time.perf_counter() - wall0
-    return report
 
 
 def _record(out: Path, case: Case, outcome: Outcome, report: SweepReport,

@@ -275,7 +275,7 @@ def load_study(source: str, overrides: list[str] | None = None,
     try:
         study = Study.model_validate(data)
     except ValidationError as exc:
-        raise StudyError(f"study {label!r}: {format_validation_error(exc)}") from None
+        raise StudyError(f"study {label!r}: {format_validation_error(exc, Study)}") from None
     base = study.base
     if base not in builtin_names():
         path = Path(base)

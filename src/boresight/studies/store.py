@@ -30,8 +30,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
-from boresight.io import atomic_dir, atomic_file, check_output_dir, folder_kind, write_marker
+from boresight.io import (
+    OutputFolderError,
+    atomic_dir,
+    atomic_file,
+    check_output_dir,
+    folder_kind,
+    write_marker,
+)
 from boresight.studies.cases import Case
 
 __all__ = ["case_dir", "check_sweep_folder", "mark_sweep_folder", "write_case", "read_result",
@@ -47,12 +55,21 @@ def case_dir(out: Path, case_id: str) -> Path:
     return Path(out) / "cases" / case_id
 
 
-def check_sweep_folder(out: Path) -> None:
+def check_sweep_folder(out: Path, study: str | None = None) -> None:
     """Raise :class:`~boresight.io.OutputFolderError` unless a sweep may write into ``out``: it
     does not exist (and can be created), is empty, carries the sweep marker, or is an unmarked
     sweep folder of an older version (``study.yaml`` with ``cases/``, or ``.sweep.lock``).
-    Writes nothing."""
+    Writes nothing. ``study`` (its name): refuse a folder that holds another study's cases."""
     check_output_dir(out, "sweep")
+    if study is not None and (out / "study.yaml").is_file():
+        try:
+            held = yaml.safe_load((out / "study.yaml").read_text()) or {}
+        except (OSError, yaml.YAMLError):
+            held = {}
+        name = held.get("name") if isinstance(held, dict) else None
+        if name is not None and name != study:
+            raise OutputFolderError(f"{str(out)!r} holds the sweep of study {name!r}, not "
+                                    f"{study!r}: give another --out (or remove that folder)")
 
 
 def mark_sweep_folder(out: Path) -> None:

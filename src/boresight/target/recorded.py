@@ -60,7 +60,7 @@ def _validate(
         i = int(bad[0]) + 1
         raise TrackFileError(
             f"{source}: {label(i)}: time not strictly increasing "
-            f"(t={t[i]!r} after t={t[i - 1]!r})"
+            f"(t={float(t[i])!r} after t={float(t[i - 1])!r})"
         )
 
 
