@@ -248,5 +248,7 @@ def fig5(runs: dict[str, list[FilterRun]], path: Path) -> None:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    from boresight.plots import save_png
+
+    save_png(fig, path, 100)
     plt.close(fig)

@@ -136,7 +136,9 @@ def _overlay(study: Study, cases: list[Case], out: Path, path: Path, title: str)
     fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    from boresight.plots import save_png
+
+    save_png(fig, path, 110)
     plt.close(fig)
     return path
 
@@ -179,7 +181,9 @@ def _distributions(study: Study, cases: list[Case], out: Path, path: Path) -> li
     fig.suptitle(f"{study.name}: metric distributions over {n} cases")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    from boresight.plots import save_png
+
+    save_png(fig, path, 110)
     plt.close(fig)
     return [path, _write_csv(path.with_suffix(".csv"), stats)]
 
