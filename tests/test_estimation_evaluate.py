@@ -52,3 +52,14 @@ def test_average_nees_bounds_have_the_stated_coverage():
         chi2.ppf(0.25, 2))
     with pytest.raises(ValueError):
         average_nees_bounds(0)
+
+
+def test_the_chi_square_quantile_is_scipys_to_the_bit():
+    """``chi2_ppf`` (no scipy.stats import at run time) is scipy.stats.chi2.ppf exactly."""
+    from scipy.stats import chi2
+
+    from boresight.estimation.base import chi2_ppf
+
+    for p in (0.025, 0.5, 0.95, 0.975, 0.99, 0.999, 0.9973):
+        for dof in (1, 2, 4, 6, 32, 80):
+            assert float(chi2_ppf(p, dof)) == float(chi2.ppf(p, dof)), (p, dof)

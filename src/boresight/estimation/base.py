@@ -21,7 +21,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 from boresight.camera import Pose
 from boresight.target.model import wrap_angle
@@ -192,6 +192,12 @@ def make_pd(P: ArrayLike, floor: float = 1e-12) -> FloatArray:
         return (V * np.maximum(w, floor)) @ V.T
 
 
+def chi2_ppf(probability: Any, dof: float) -> Any:
+    """The chi-square quantile, ``scipy.stats.chi2.ppf(probability, dof)`` -- the same
+    function (``2 gammaincinv(dof / 2, p)``), without importing ``scipy.stats`` (~1 s)."""
+    return 2.0 * gammaincinv(dof / 2.0, probability)
+
+
 @functools.lru_cache(maxsize=64)
 def gate_threshold(probability: float | None, dof: int = MEAS_DIM) -> float:
     """Chi-square NIS gate: ``chi2.ppf(probability, dof)``; ``inf`` (no gating) for None/1."""
@@ -199,7 +205,7 @@ def gate_threshold(probability: float | None, dof: int = MEAS_DIM) -> float:
         return math.inf
     if not 0.0 < probability < 1.0:
         raise ValueError(f"gate probability must be in (0, 1], got {probability!r}")
-    return float(chi2.ppf(probability, dof))
+    return float(chi2_ppf(probability, dof))
 
 
 @dataclass

@@ -9,9 +9,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.stats import chi2
 
-from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, residual_x
+from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, chi2_ppf, residual_x
 
 __all__ = ["as_state_series", "nees", "estimation_errors", "average_nees_bounds"]
 
@@ -92,5 +91,6 @@ def average_nees_bounds(n_runs: int, dof: int = STATE_DIM, probability: float = 
     """
     if n_runs < 1:
         raise ValueError("n_runs must be >= 1")
-    lo, hi = chi2.ppf([(1.0 - probability) / 2.0, (1.0 + probability) / 2.0], n_runs * dof)
+    lo, hi = chi2_ppf(np.array([(1.0 - probability) / 2.0, (1.0 + probability) / 2.0]),
+                      n_runs * dof)
     return float(lo / n_runs), float(hi / n_runs)

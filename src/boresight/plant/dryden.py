@@ -50,7 +50,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import expm
-from scipy.signal import lfilter, ss2tf
 
 __all__ = [
     "FT_M", "KT_MPS", "LEVELS", "W20_KT", "H_MIN_FT", "H_MAX_FT", "DrydenParams",
@@ -269,6 +268,8 @@ def propagate(model: DiscreteDryden, x0: np.ndarray, z: np.ndarray) -> np.ndarra
     numpy.ndarray
         (n + 1, 5) states at steps ``0 .. n``.
     """
+    from scipy.signal import lfilter, ss2tf  # here: scipy.signal costs ~1 s to import
+
     e = model.noise_gain @ z.T  # (5, n): one contiguous row per state
     n = e.shape[1]
     states = np.empty((5, n + 1))

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
 
 from boresight.camera import PoseErrorModel
@@ -84,6 +83,8 @@ class NavigationErrors:
         return np.concatenate(self._blocks)[:n]
 
     def _extend(self) -> None:
+        import scipy.signal  # here: it costs ~1 s to import, and most runs have no nav errors
+
         n = self._rng.standard_normal((_BLOCK, 6))
         out = np.empty((_BLOCK, 6))
         for i in range(6):   # b_k = phi b_{k-1} + drive n_k, continuing the last block
