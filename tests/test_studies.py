@@ -632,3 +632,11 @@ def test_sweep_runs_a_case_again_after_its_track_file_changed(tmp_path):
     assert moved["t_s"][-1] == pytest.approx(2.0)
     assert moved["target_e_m"][-1] == pytest.approx(30.0, abs=0.5)
     assert kept["target_e_m"][-1] == pytest.approx(0.0, abs=0.5)
+
+
+def test_the_sweep_help_names_every_built_in_study():
+    app = typer.Typer()
+    app.command()(sweep)
+    text = " ".join(CliRunner().invoke(app, ["--help"], env={"COLUMNS": "200"}).output.split())
+    for name in builtin_study_names():
+        assert name in text, name
