@@ -120,14 +120,12 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     address = f"tcp://127.0.0.1:{free_port()}"
     with pytest.raises(SweepError, match=f"cannot reach the Dask scheduler at '{address}'"):
         run_sweep(st, tmp_path / "o", executor=DaskExecutor(address, connect_timeout_s=0.5))
-    assert not list((tmp_path / "o" / "cases").glob("*"))
+    assert not (tmp_path / "o").exists()     # connected before the folder is made
 
 
 def test_a_sweep_that_cannot_run_writes_nothing(tmp_path):
-    """A malformed or unreachable scheduler and a --set no case validates with: exit 2, one
-    line, no folder."""
-    from boresight.studies.dask_local import free_port
-
+    """A malformed scheduler address and a --set no case validates with: exit 2, one line, no
+    folder (an unreachable scheduler: below)."""
     app = typer.Typer()
     app.command()(sweep)
     study = write(tmp_path, "name: s\nbase: straight\ngrid: {camera.elevation_deg: [60, 90]}\n"
@@ -135,7 +133,6 @@ def test_a_sweep_that_cannot_run_writes_nothing(tmp_path):
     out = tmp_path / "o"
     for args, says in (
             (["--scheduler", "notaurl"], "the Dask scheduler address 'notaurl' is not HOST:PORT"),
-            (["--scheduler", f"tcp://127.0.0.1:{free_port()}"], "cannot reach the Dask"),
             (["--set", "duration_s=abc", "-j", "0"],
              "study 's': no case validates, nothing written: scenario 'straight': duration_s:")):
         r = CliRunner().invoke(app, [study, "--out", str(out), "--no-figures", *args])
