@@ -185,3 +185,13 @@ def test_a_file_name_that_cannot_name_the_run_says_so(tmp_path):
         load_scenario(str(path))
     path.write_text("name: fine\nduration_s: 1\n")
     assert load_scenario(str(path)).name == "fine"
+
+
+def test_yaml_anchors_and_merge_keys_still_work(tmp_path):
+    """Refusing a key given twice must not refuse YAML's merge key, whose keys a mapping's
+    own may override."""
+    path = tmp_path / "m.yaml"
+    path.write_text("name: m\ncamera:\n  <<: {elevation_deg: 80, fov_deg: 50}\n"
+                    "  elevation_deg: 90\n")
+    sc = load_scenario(str(path))
+    assert sc.camera.elevation_deg == 90.0 and sc.camera.fov_deg == 50.0
