@@ -173,7 +173,8 @@ def _check_kind_change(data: dict[str, Any], overrides: list[str], label: str) -
         return
     for text in overrides:
         parts, value = parse_override(text)
-        if parts == ["target", "kind"] and value != base.get("kind", "straight"):
+        if parts == ["target", "kind"] and isinstance(value, str) \
+                and value != base.get("kind", "straight"):
             allowed = fields_at(Scenario, ("target", value)) or []
             rest = [k for k in base if k not in allowed and not any(
                 parse_override(o)[0][:2] == ["target", k] for o in overrides)]
