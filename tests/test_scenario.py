@@ -195,3 +195,22 @@ def test_yaml_anchors_and_merge_keys_still_work(tmp_path):
                     "  elevation_deg: 90\n")
     sc = load_scenario(str(path))
     assert sc.camera.elevation_deg == 90.0 and sc.camera.fov_deg == 50.0
+
+
+ODD_VALUES = ["1", "-1", "abc", "{a: 1}", "[1, 2]", "null", "", ".nan", ".inf", "{kind: grid}",
+              "{kind: 5}", "[{}]", "{x: {y: 1}}", "true", "1e400", "[[1]]"]
+SECTIONS = ["target.kind", "target", "camera", "wind", "wind.gusts", "planner.mpc",
+            "planner.horizon", "planner.kind", "objective.weights", "initial", "name",
+            "aircraft.envelope", "sensor.profile", "sensor", "estimator.kind", "plant.kind",
+            "planner.mpc.target_path", "occlusions", "target.path"]
+
+
+@pytest.mark.parametrize("key", SECTIONS)
+def test_any_value_for_a_setting_is_taken_or_refused_in_one_line(key):
+    """Whatever YAML value an override gives (a number, a word, a mapping, a list, null, NaN),
+    the scenario either validates or raises ScenarioError with one line; never another error."""
+    for value in ODD_VALUES:
+        try:
+            load_scenario("ops-grid", [f"{key}={value}"])
+        except ScenarioError as exc:
+            assert "\n" not in str(exc), (key, value)

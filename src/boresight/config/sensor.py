@@ -128,7 +128,8 @@ class SensorSpec(Spec):
     @model_validator(mode="before")
     @classmethod
     def _apply_profile(cls, data: Any) -> Any:
-        if not isinstance(data, dict) or data.get("profile", "ideal") not in PROFILES:
+        profile = data.get("profile", "ideal") if isinstance(data, dict) else None
+        if not isinstance(profile, str) or profile not in PROFILES:
             return data   # not a mapping, or an unknown profile: the field check reports it
         return {**PROFILES[data.get("profile", "ideal")], **data}
 
