@@ -171,13 +171,13 @@ def _check_kind_change(data: dict[str, Any], overrides: list[str], label: str) -
     base = data.get("target")
     if not isinstance(base, dict):
         return
-    for text in overrides:
-        parts, value = parse_override(text)
+    parsed = [(text, *parse_override(text)) for text in overrides]
+    given = {tuple(parts[:2]) for _, parts, _ in parsed}    # target settings the user gives
+    for text, parts, value in parsed:
         if parts == ["target", "kind"] and isinstance(value, str) \
                 and value != base.get("kind", "straight"):
             allowed = fields_at(Scenario, ("target", value)) or []
-            rest = [k for k in base if k not in allowed and not any(
-                parse_override(o)[0][:2] == ["target", k] for o in overrides)]
+            rest = [k for k in base if k not in allowed and ("target", k) not in given]
             if allowed and rest:
                 raise ScenarioError(
                     f"scenario {label!r}: --set {text!r}: the target's other settings "
