@@ -8,7 +8,8 @@ baseline guidance, single thread. Writes one JSON file (default benchmarks/resul
 ``--estimator scenario`` keeps each scenario's own estimator (the operational scenarios fly on
 a filter's estimate).
 
-Per scenario and planner: fraction_in_view, replan median/p95/max ms, failures (fallbacks),
+Per scenario and planner: fraction_in_view, replan median/p95/max ms, failures (fallbacks) and
+what flew instead (a candidate, the previous plan, the baseline),
 the largest envelope excess per limit, mean iterations, and any solver timing the planner
 reports (IPOPT's function-evaluation / linear-algebra split when available). With ``--seeds N``
 every case is flown with ``seed=0..N-1`` (the sensor's noise, the filter's cue, a seeded target)
@@ -55,6 +56,7 @@ def one(name: str, planner: str, estimator: str, extra: list[str] | None = None)
         "fraction_in_view": m["fraction_in_view"],
         "median_ms": m["replan"]["median_ms"], "p95_ms": m["replan"]["p95_ms"],
         "max_ms": m["replan"]["max_ms"], "failures": m["replan"]["failures"],
+        "flown_instead": m["replan"]["flown_instead"],
         "iterations_mean": float(np.mean([r["iterations"] for r in run.replans])),
         "later_max_ms": float(max((r["time_ms"] for r in run.replans[1:]), default=0.0)),
         "deadline_hits": int(sum(r.get("info_deadline_hit", 0.0) > 0 for r in run.replans)),
@@ -72,7 +74,8 @@ def seed_means(rows: list[dict]) -> list[dict]:
                     **{f"{k}_mean": float(np.mean([r[k] for r in rs]))
                        for k in ("fraction_in_view", "median_ms", "p95_ms", "later_max_ms")},
                     "fraction_in_view_min": float(min(r["fraction_in_view"] for r in rs)),
-                    "failures": int(sum(r["failures"] for r in rs))})
+                    "failures": int(sum(r["failures"] for r in rs)),
+                    "baseline_flown": int(sum(r["flown_instead"]["baseline"] for r in rs))})
     return out
 
 
@@ -101,6 +104,7 @@ def main() -> int:
             print(f"{name:22s} {planner:8s} {tag}in view {r['fraction_in_view']:.3f}  median "
                   f"{r['median_ms']:6.1f} ms  p95 {r['p95_ms']:6.1f} ms  max {r['max_ms']:6.1f}"
                   f"  later max {r['later_max_ms']:6.1f}  failures {r['failures']:3d}"
+                  f" (baseline {r['flown_instead']['baseline']})"
                   f"  deadline {r['deadline_hits']}  excess {r['largest_excess']}", flush=True)
     write_json_atomic(a.out, {
         "benchmark": "planner", "boresight_version": __version__,

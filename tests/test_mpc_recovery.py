@@ -154,6 +154,36 @@ def test_with_no_candidate_inside_a_wing_flies_the_rollout_that_leaves_the_envel
         RecedingSettings(fallback="pursuit")
 
 
+def test_the_run_record_says_what_flew_when_the_solve_did_not():
+    """``replan.flown_instead`` tells the baseline guidance, the previous plan replayed and a
+    candidate start apart, from what the planner itself reported: the infeasible dive of the
+    test above flies the baseline (no previous plan), and with ``fallback: rollout`` a
+    candidate; a replan that flew its own solve counts in none."""
+    import dataclasses
+
+    from boresight.metrics import _flown_instead, failures_text
+    from boresight.planning.mpc.settings import RecedingSettings
+    from boresight.sim.closed_loop import plan_record
+
+    x0 = initial_state(north=-60.0, east=20.0, altitude=50.0, airspeed=25.0, heading=0.0)
+    x0[7] = math.radians(-35.0)
+    tgt = TARGET.state(0.0)
+    base = plan_record(_planner().plan(0.0, x0, tgt), 0.0)
+    pl = _planner()
+    pl.s = dataclasses.replace(pl.s, receding=RecedingSettings(fallback="rollout"))
+    pl.receding.s = pl.s.receding
+    guess = plan_record(pl.plan(0.0, x0, tgt), 0.0)
+    level = initial_state(north=-150.0, east=60.0, altitude=120.0, airspeed=22.0,
+                          heading=0.0)
+    own = plan_record(_planner().plan(0.0, level, tgt), 0.0)
+    assert not own["fallback"]
+    counts = _flown_instead([base, guess, own, base])
+    assert counts == {"candidate": 1, "previous_plan": 0, "baseline": 2}
+    replan = {"failures": 3, "flown_instead": counts}
+    assert failures_text(replan) == "3 (candidate 1, baseline 2)"
+    assert failures_text({"failures": 0, "flown_instead": _flown_instead([own])}) == "0"
+
+
 def test_the_pursuit_guess_turns_back_toward_a_target_left_far_behind():
     """The target 500 m away, 60 deg to the right of the track (as after a flight swept far
     downwind): a constant-bank rollout either flies on past it or circles where it is; the

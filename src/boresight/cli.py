@@ -112,6 +112,8 @@ def run(
 def _summary(console, m: dict, out_dir: Path) -> None:
     from rich.table import Table
 
+    from boresight.metrics import failures_text
+
     t = Table(title=f"boresight run: {m['scenario']}", show_header=False)
     t.add_row("planner", str(m["planner"]))
     t.add_row("in view", f"{100 * m['fraction_in_view']:.1f} % of {m['duration_s']:.0f} s")
@@ -120,7 +122,7 @@ def _summary(console, m: dict, out_dir: Path) -> None:
         t.add_row("ground-point distance", f"mean {gd['mean']:.1f} m, median {gd['median']:.1f} m")
     r = m["replan"]
     t.add_row("replans", f"{r['count']} (median {r['median_ms']:.2f} ms, p95 "
-                         f"{r['p95_ms']:.2f} ms, failures {r['failures']})")
+                         f"{r['p95_ms']:.2f} ms, failures {failures_text(r)})")
     bad = {k: v for k, v in m["envelope_violations"].items() if v > 1e-9}
     t.add_row("envelope", "within limits" if not bad else
               ", ".join(f"{k} +{v:.3g}" for k, v in bad.items()))

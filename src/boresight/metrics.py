@@ -16,6 +16,28 @@ __all__ = ["compute_metrics", "estimation_metrics", "reacquisitions", "tracking_
 LOSS_MIN_GAP_S = 1.0
 
 
+def _flown_instead(replans: list[dict]) -> dict[str, int]:
+    """What flew in the replans whose own solution did not: a candidate start (the shifted
+    plan or a rollout, checked against the envelope), the previous plan replayed (checked safe
+    from the real state), or the baseline guidance (the planner's ``info["fallback"]``: 1 or
+    2)."""
+    kinds = {"candidate": 0, "previous_plan": 0, "baseline": 0}
+    for r in replans:
+        if r["fallback"]:
+            kinds[{1.0: "previous_plan", 2.0: "baseline"}.get(r.get("info_fallback"),
+                                                               "candidate")] += 1
+    return kinds
+
+
+def failures_text(replan: dict) -> str:
+    """``replan.failures`` in words: the count and, when there were any, what flew instead."""
+    n = replan["failures"]
+    by = {k: v for k, v in replan.get("flown_instead", {}).items() if v}
+    if not n or not by:
+        return str(n)
+    return f"{n} (" + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in by.items()) + ")"
+
+
 def _finite_stat(a: np.ndarray, fn) -> float | None:
     a = a[np.isfinite(a)]
     return float(fn(a)) if a.size else None
@@ -27,12 +49,15 @@ def compute_metrics(run: Run) -> dict[str, Any]:
     ``fraction_in_view`` is the share of plant steps with s = 1 (cone and range);
     ``envelope_violations`` the largest excess over each limit on the plant grid (0 = none).
     ``replan.failures`` counts replans whose solution was not flown (a candidate start, the
-    shifted previous plan or the fallback guidance flew instead); ``replan.unconverged`` those
-    that flew a solver iterate stopped by its cap before convergence.
+    shifted previous plan or the fallback guidance flew instead), ``replan.flown_instead``
+    splits them by what flew (``candidate``, ``previous_plan``, ``baseline``);
+    ``replan.unconverged`` those that flew a solver iterate stopped by its cap before
+    convergence.
     """
     s = run.info
     times = np.array([r["time_ms"] for r in run.replans], dtype=float)
     failures = sum(1 for r in run.replans if r["fallback"])
+    instead = _flown_instead(run.replans)
     unconverged = sum(1 for r in run.replans if not r["success"] and not r["fallback"])
     gd = run.ground_distance
     cam = s.camera
@@ -58,6 +83,7 @@ def compute_metrics(run: Run) -> dict[str, Any]:
             "p95_ms": float(np.percentile(times, 95)) if times.size else 0.0,
             "max_ms": float(np.max(times)) if times.size else 0.0,
             "failures": int(failures),
+            "flown_instead": instead,
             "unconverged": int(unconverged),
         },
         "ground_distance_m": {

@@ -16,6 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from boresight.metrics import failures_text
 from boresight.sim.record import Run
 
 __all__ = ["write_report", "page", "summary_rows", "asset"]
@@ -87,7 +88,7 @@ def summary_rows(m: dict[str, Any]) -> list[tuple[str, str]]:
         ("ground-point distance", "-" if gd["median"] is None else
          f"mean {gd['mean']:.1f} m, median {gd['median']:.1f} m"),
         ("replanning", f"{r['count']} calls, median {r['median_ms']:.1f} ms, p95 "
-         f"{r['p95_ms']:.1f} ms, max {r['max_ms']:.1f} ms, failures {r['failures']}"),
+         f"{r['p95_ms']:.1f} ms, max {r['max_ms']:.1f} ms, failures {failures_text(r)}"),
         ("camera", ", ".join(_camera_item(k, v) for k, v in m["camera"].items())),
     ]
     est = m.get("estimation")
