@@ -22,6 +22,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -51,17 +52,13 @@ VARIANTS = {
 }
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="paper-sine")
-    ap.add_argument("--set", dest="overrides", action="append", default=[],
-                    metavar="KEY=VALUE", help="a scenario override (repeatable)")
-    ap.add_argument("--out", type=Path,
-                    default=Path(__file__).parent / "results" / "solver_replay.json")
-    a = ap.parse_args(argv)
-
-    # each warm solver's problem and options, by the solver object: the planner has one NLP
-    # variant for tracking and one for recapture, and their solvers share names
+def record_warm_nlps(scenario: str, overrides: list[str]) -> tuple[dict[int, tuple], list, Any]:
+    """Fly ``scenario`` once on the true target and record every warm-started NLP the MPC
+    solved: ``built`` maps each warm solver (by object id) to ``(solver, nlp, options)`` -- the
+    planner has one NLP variant for tracking and one for recapture, and their solvers share
+    names -- and each record is ``(solver id, w0, p, lam_x, lam_g, bounds)``; and the planner
+    that flew. The options' iteration watch is reset to no deadline (the run's last one has
+    passed)."""
     built: dict[int, tuple] = {}
     nlpsol = ca.nlpsol
 
@@ -82,12 +79,26 @@ def main(argv: list[str] | None = None) -> int:
 
     mpc_solver.ca.nlpsol, mpc_planner.solve = capture, record
     try:
-        setup = build_setup(load_scenario(a.scenario, ["estimator.kind=truth", *a.overrides]))
+        setup = build_setup(load_scenario(scenario, ["estimator.kind=truth", *overrides]))
         simulate(setup)
     finally:
         mpc_solver.ca.nlpsol, mpc_planner.solve = nlpsol, solve
-    for _, _, opts in built.values():   # the run's last deadline has passed: no deadline here
+    for _, _, opts in built.values():
         opts["iteration_callback"].reset(math.inf)
+    return built, records, setup.planner
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper-sine")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="a scenario override (repeatable)")
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).parent / "results" / "solver_replay.json")
+    a = ap.parse_args(argv)
+
+    built, records, _ = record_warm_nlps(a.scenario, a.overrides)
+    nlpsol = ca.nlpsol
     # every variant's solvers, then the records round-robin over the variants, so that a
     # machine whose speed drifts during the replay slows every variant alike
     solvers = {label: {key: nlpsol(f"replay{j}_{i}", "ipopt", nlp, {**opts, **extra})

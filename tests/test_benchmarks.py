@@ -35,6 +35,24 @@ def test_solver_replay_records_and_replays_the_planners_warm_nlps(tmp_path):
     assert variants["MUMPS AMD ordering"]["max_solution_difference"] < 1e-6
 
 
+def test_fatrop_replay_restates_the_nlp_so_fatrop_finds_ipopts_solutions(tmp_path):
+    """The stage-wise restatement is the same problem: from the same primal starts FATROP ends
+    where IPOPT solved to tolerance ends (the planner's own IPOPT stops earlier, at the
+    acceptable level, so it is further away)."""
+    out = tmp_path / "fatrop.json"
+    assert _load("fatrop_replay").main(["--scenario", "ops-sine", "--set", "duration_s=6",
+                                        "--repeat", "1", "--out", str(out)]) == 0
+    v = json.loads(out.read_text())["variants"]
+    tol = v["IPOPT solved to tol (no acceptable-level stop)"]
+    warm = v["FATROP from the primal start, warm barrier"]
+    assert tol["solves"] >= 4 and {x["solves"] for x in v.values()} == {tol["solves"]}
+    assert tol["controls_from_solved_to_tol_median"] == 0.0
+    assert warm["converged"] >= warm["solves"] - 1
+    assert warm["controls_from_solved_to_tol_median"] < 1e-2
+    assert abs(warm["objective_minus_solved_to_tol_median"]) < 1e-3
+    assert tol["iterations_median"] >= v["IPOPT, the planner's options"]["iterations_median"]
+
+
 def test_run_wall_splits_a_run_into_its_parts(tmp_path):
     out = tmp_path / "wall.json"
     assert _load("run_wall").main(["--scenarios", "paper-sine", "--repeat", "1",
