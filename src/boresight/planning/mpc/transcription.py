@@ -285,13 +285,10 @@ class Transcription:
         Jg_n = ca.jacobian(g_n, y)
         H_n = ca.tril(ca.hessian(lam_f * c_n + ca.dot(lam_g, g_n), y)[0])
         args_sx = [y, P, Pk, ts, tl, last]
-        # common subexpressions merged: the same operations on the same operands, computed
-        # once (the same numbers to the bit; 7-20 % fewer instructions)
-        cse = {"cse": True}
-        Fj = ca.Function(pre + "_jac", args_sx, [Jg_n], cse)
-        Fgr = ca.Function(pre + "_grad", args_sx, [ca.gradient(c_n, y)], cse)
-        Fh = ca.Function(pre + "_hess", [*args_sx, lam_f, lam_g], [H_n], cse)
-        return [ca.Function(Fn.name(), args_sx, [g_n, c_n], cse), Fj, Fgr, Fh]
+        Fj = ca.Function(pre + "_jac", args_sx, [Jg_n])
+        Fgr = ca.Function(pre + "_grad", args_sx, [ca.gradient(c_n, y)])
+        Fh = ca.Function(pre + "_hess", [*args_sx, lam_f, lam_g], [H_n])
+        return [Fn, Fj, Fgr, Fh]
 
     def _assemble(self, Fn: Any, Fj: Any, Fgr: Any, Fh: Any) -> dict[str, Any]:
         """Outer (MX) assembly over the nodes: the NLP and its sparse derivatives."""
