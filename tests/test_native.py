@@ -118,3 +118,68 @@ def test_inputs_in_any_layout_of_the_same_numbers_are_taken_column_major():
         assert np.array_equal(nf(a, b).ravel(), want)
     with pytest.raises(ValueError):
         nf(np.zeros((3, 3)), x)
+
+
+# --- a shape compiled before is loaded, not built (codegen.compile_cached) -------------------
+def _small_functions(calls: list[int]) -> list[ca.Function]:
+    calls.append(1)
+    x = ca.SX.sym("x", 3)
+    return [ca.Function("cached_f", [x], [ca.sin(x) * x[0]]),
+            ca.Function("cached_g", [x], [ca.sumsqr(x)])]
+
+
+def test_a_compiled_shape_is_loaded_from_its_manifest_without_building(monkeypatch, tmp_path):
+    from boresight.planning.mpc import codegen
+
+    monkeypatch.setenv("BORESIGHT_CACHE_DIR", str(tmp_path))
+    calls: list[int] = []
+    built, now, err = codegen.compile_cached(("shape", 1), lambda: _small_functions(calls),
+                                             "-O1", native_calls=1)
+    assert err is None and now and len(calls) == 1
+    assert len(list(tmp_path.glob("manifest_*.json"))) == 1
+    loaded, now2, err2 = codegen.compile_cached(("shape", 1), lambda: _small_functions(calls),
+                                                "-O1", native_calls=1)
+    assert err2 is None and not now2 and len(calls) == 1       # nothing built the second time
+    x = np.array([0.3, -1.2, 2.5])
+    np.testing.assert_array_equal(np.asarray(loaded[0](x)), np.asarray(built[0](x)))
+    assert isinstance(loaded[1], NativeFunction) and loaded[1](x) == built[1](x)
+    # another shape, other flags: built; a manifest naming a missing library: built again
+    codegen.compile_cached(("shape", 2), lambda: _small_functions(calls), "-O1", native_calls=1)
+    assert len(calls) == 2
+    for m in tmp_path.glob("manifest_*.json"):
+        m.write_text('[["cached_f", "%s"]]' % (tmp_path / "gone.so"))
+    again, _, err3 = codegen.compile_cached(("shape", 1), lambda: _small_functions(calls),
+                                            "-O1", native_calls=1)
+    assert err3 is None and len(calls) == 3
+    np.testing.assert_array_equal(np.asarray(again[0](x)), np.asarray(built[0](x)))
+    # a changed package source is another key
+    monkeypatch.setattr(codegen, "_SOURCE_KEY", "edited")
+    codegen.compile_cached(("shape", 1), lambda: _small_functions(calls), "-O1", native_calls=1)
+    assert len(calls) == 4
+
+
+def test_a_planner_of_a_shape_compiled_before_builds_no_symbolic_functions(monkeypatch):
+    """A new process (here: the process's own store of built shapes emptied) loads the MPC's
+    compiled libraries from the manifest: the symbolic node functions are never made, and the
+    NLP it assembles computes the same numbers."""
+    from boresight.aircraft import Envelope
+    from boresight.planning.mpc import codegen
+    from boresight.planning.mpc.settings import MPCSettings
+    from boresight.planning.mpc.transcription import Transcription
+
+    params, env, s = AircraftParams.aerosonde(), Envelope(), MPCSettings()
+    monkeypatch.setattr(codegen, "_BUILT", codegen.OrderedDict())
+    first = Transcription(params, env, s)
+    if first.codegen_error is not None:
+        pytest.skip(f"no compiled solver here: {first.codegen_error}")
+    monkeypatch.setattr(codegen, "_BUILT", codegen.OrderedDict())
+
+    def no_build(self, recap):
+        raise AssertionError("built the symbolic functions again")
+
+    monkeypatch.setattr(Transcription, "_node_derivatives", no_build)
+    second = Transcription(params, env, s)
+    rng = np.random.default_rng(3)
+    w, p = rng.standard_normal(first.nw), rng.standard_normal(first.np)
+    for a, b in zip(first.variants[0]["fg"](w, p), second.variants[0]["fg"](w, p), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

@@ -31,7 +31,7 @@ whether there are lift rows are compiled in.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import casadi as ca
@@ -52,7 +52,7 @@ from boresight.objectives import (
     stage_terms,
     visibility_smooth,
 )
-from boresight.planning.mpc.codegen import built_once, compile_functions, compiler_key, scatter
+from boresight.planning.mpc.codegen import built_once, compile_cached, compiler_key, scatter
 from boresight.planning.mpc.layout import (
     INDEX,
     NG,
@@ -98,7 +98,7 @@ class Transcription:
         key = (params, N, M, ts.node_growth, ts.fine_nodes, ts.fine_split, compiler_key(),
                settings.recapture.enabled, settings.solver.jit, settings.solver.jit_flags,
                self.n_lift)
-        built, made = built_once(key, lambda: self._functions(on_build))
+        built, made = built_once(key, lambda: self._functions(key, on_build))
         self.integrate, self.step, self.variants, compiled, self.codegen_error = built
         self.compiled_now = made and compiled
         (lbi, ubi), (lbe, ube) = self.envelope_bounds(True), self.envelope_bounds(False)
@@ -109,27 +109,36 @@ class Transcription:
         self.lbw = np.tile(np.concatenate([lbz, self.u_bounds(-1) / self.u_scale]), N)
         self.ubw = np.tile(np.concatenate([ubz, self.u_bounds(+1) / self.u_scale]), N)
 
-    def _functions(self, on_build: Callable[[str], None] | None) -> tuple[Any, ...]:
-        """What is compiled in (shared by every planner of this shape, :func:`built_once`):
-        the node integrator and step, the NLP variants, whether gcc ran and why not."""
+    def _functions(self, key: Hashable,
+                   on_build: Callable[[str], None] | None) -> tuple[Any, ...]:
+        """What is compiled in (shared by every planner of this shape ``key``,
+        :func:`built_once`): the node integrator and step, the NLP variants, whether gcc ran
+        and why not. A shape compiled before, by any process, is loaded from its libraries
+        without building the symbolic functions (:func:`compile_cached`)."""
         M, params, settings = self.M, self.params, self.s
-        xi, ui, hi, wi = ca.SX.sym("x", 12), ca.SX.sym("u", 6), ca.SX.sym("h"), ca.SX.sym("w", 3)
-        xsub, xc = [], xi
-        for _ in range(M):
-            xc = rk4_step(xc, ui, params, hi / M, wi)
-            xsub.append(xc)
-        Fint = ca.Function("mpc_int", [xi, ui, hi, wi], [ca.horzcat(*xsub)])
-        Fstep = ca.Function("mpc_step", [xi, ui, hi, wi], [rk4_step(xi, ui, params, hi, wi)])
-        node_fns = [self._node_derivatives(False)]
-        if settings.recapture.enabled:
-            node_fns.append(self._node_derivatives(True))
+        n_var = 2 if settings.recapture.enabled else 1
+
+        def make() -> list[ca.Function]:
+            xi, ui = ca.SX.sym("x", 12), ca.SX.sym("u", 6)
+            hi, wi = ca.SX.sym("h"), ca.SX.sym("w", 3)
+            xsub, xc = [], xi
+            for _ in range(M):
+                xc = rk4_step(xc, ui, params, hi / M, wi)
+                xsub.append(xc)
+            Fint = ca.Function("mpc_int", [xi, ui, hi, wi], [ca.horzcat(*xsub)])
+            Fstep = ca.Function("mpc_step", [xi, ui, hi, wi], [rk4_step(xi, ui, params, hi, wi)])
+            node_fns = [f for recap in (False, True)[:n_var]
+                        for f in self._node_derivatives(recap)]
+            return [*node_fns, Fint, Fstep]
+
         compiled_now, error = False, None
         if settings.solver.jit:
-            flat, compiled_now, error = compile_functions(
-                [f for fs in node_fns for f in fs] + [Fint, Fstep], settings.solver.jit_flags,
-                on_build, native_calls=2)
-            node_fns = [flat[4 * i:4 * i + 4] for i in range(len(node_fns))]
-            Fint, Fstep = flat[-2:]
+            flat, compiled_now, error = compile_cached(key, make, settings.solver.jit_flags,
+                                                       on_build, native_calls=2)
+        else:
+            flat = make()
+        node_fns = [flat[4 * i:4 * i + 4] for i in range(n_var)]
+        Fint, Fstep = flat[-2:]
         return Fint, Fstep, [self._assemble(*fs) for fs in node_fns], compiled_now, error
 
     # --- the envelope --------------------------------------------------------------------
