@@ -189,3 +189,35 @@ def test_a_lost_targets_sigma_points_come_from_the_forecast_whatever_the_path(pa
 def test_an_unknown_target_path_is_refused():
     with pytest.raises(ValueError, match="path must be one of constant-velocity, forecast"):
         RecaptureSettings(path="curved")
+
+
+@pytest.mark.parametrize("retry", [True, False])
+def test_a_replan_whose_only_start_fails_solves_again_from_the_rollouts(retry):
+    """The target in view, so the shifted plan is the only start; its solve and the shifted
+    plan are made to fail the acceptance check once (``choose`` raises, as when nothing keeps
+    the envelope). With ``retry_from_rollouts`` the planner scores the constant-bank rollouts
+    and flies the solve from the best of them; without, the previous plan or the fallback
+    guidance flies, counted as a failure."""
+    from boresight.planning.mpc.settings import RecedingSettings
+
+    s = replace(small(), receding=RecedingSettings(retry_from_rollouts=retry))
+    planner = MPCPlanner(PARAMS, Envelope(), CAM, s, FixedHorizon(10.0))
+    first = _replans(planner, 1)[0]
+    rc, choose, calls = planner.receding, planner.receding.choose, []
+
+    def fail_once(fg, r, start, cands, *args):
+        calls.append([c.name for c in cands])
+        if len(calls) == 1:
+            raise RuntimeError("no candidate within the envelope (injected)")
+        return choose(fg, r, start, cands, *args)
+
+    rc.choose = fail_once
+    (status, iterations, controls, _, plan), = _replans_from(planner, first[4], 1)
+    assert calls[0] == ["shifted"]                    # the target in view: no rollout scored
+    if retry:
+        assert len(calls) == 2 and all(n.startswith("guess") for n in calls[1])
+        assert status.startswith("retry from guess") and not plan.stats.fallback
+        assert plan.info["start"].startswith("guess") and iterations > 0
+    else:
+        assert len(calls) == 1 and plan.stats.fallback
+        assert plan.info["fallback"] in (1.0, 2.0)

@@ -129,6 +129,11 @@ class MPCSpec(Spec):
         default(RecedingSettings, "pursuit_guess"), description="With the constant-bank "
         "rollouts a replan starts from when the target is out of view, also one that turns "
         "toward the predicted target (brings back a target left far behind, e.g. downwind).")
+    retry_from_rollouts: bool = Field(
+        default(RecedingSettings, "retry_from_rollouts"), description="When a replan's solve "
+        "from the shifted plan (its only start, the target in view) and the shifted plan "
+        "itself both fail the acceptance check, solve once more from the best constant-bank "
+        "rollout before the previous plan or the baseline guidance flies.")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")
@@ -174,7 +179,8 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
         recapture=rep(RecaptureSettings(), enabled=spec.recapture,
                       path=spec.target_path),
         receding=rep(RecedingSettings(), fallback=spec.fallback,
-                     max_lift_gap_g=spec.max_lift_gap_g, pursuit_guess=spec.pursuit_guess))
+                     max_lift_gap_g=spec.max_lift_gap_g, pursuit_guess=spec.pursuit_guess,
+                     retry_from_rollouts=spec.retry_from_rollouts))
 
 
 def build_planner(spec: PlannerSpec, objective: ObjectiveSpec, params: AircraftParams,

@@ -186,7 +186,21 @@ class MPCPlanner:
         else:
             r = solve(var.cold, tr, start.w, p_cold, bounds=bw, watch=watch, deadline=deadline)
         self._iters, self._status = r.iterations, r.status
-        flown, kept = rc.choose(var.fg, r, start, cands, p, x0, dt)
+        try:
+            flown, kept = rc.choose(var.fg, r, start, cands, p, x0, dt)
+        except RuntimeError:
+            if not s.receding.retry_from_rollouts or any(c.bank is not None for c in cands):
+                raise
+            # the shifted plan was the only start and nothing passed: once more from the
+            # best constant-bank rollout, before the previous plan or the fallback flies
+            cands = rc.rollouts(var.fg, p, x0, dt, s.receding.bank_guesses)
+            start = min(cands, key=lambda c: c.score)
+            r2 = solve(var.cold, tr, start.w, p_cold, bounds=bw, watch=watch,
+                       deadline=deadline)
+            r2.iterations += r.iterations
+            r = r2
+            self._iters, self._status = r.iterations, f"retry from {start.name}: {r.status}"
+            flown, kept = rc.choose(var.fg, r, start, cands, p, x0, dt)
         self._prev = Solution(t, dt, kept.w, kept.lam_x, kept.lam_g, x0)
         self._rejected = flown.name != "solve"
         return flown, {"objective": flown.score, "start": start.name, "flown": flown.name,

@@ -140,6 +140,10 @@ class RecedingSettings:
     max_lift_gap_g : an unconverged iterate whose normal force is further than this [g] from
         the lift its planned angle of attack makes is not flown (an airframe's planner; None:
         no check).
+    retry_from_rollouts : when neither the solve nor any candidate of a replan passes (the
+        shifted plan was the only start and its solve failed), score the constant-bank
+        rollouts and solve once more from the best, before the previous plan or the fallback
+        flies.
     """
 
     guesses: str = "lost"
@@ -156,6 +160,7 @@ class RecedingSettings:
     max_lift_gap_g: float | None = None
     pursuit_guess: bool = False
     pursuit_gain: float = 1.5
+    retry_from_rollouts: bool = True
 
     def __post_init__(self) -> None:
         if self.guesses not in ("always", "lost", "never"):
