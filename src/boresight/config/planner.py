@@ -131,9 +131,9 @@ class MPCSpec(Spec):
         "toward the predicted target (brings back a target left far behind, e.g. downwind).")
     retry_from_rollouts: bool = Field(
         default(RecedingSettings, "retry_from_rollouts"), description="When a replan's solve "
-        "from the shifted plan (its only start, the target in view) and the shifted plan "
-        "itself both fail the acceptance check, solve once more from the best constant-bank "
-        "rollout before the previous plan or the baseline guidance flies.")
+        "from the shifted plan and every candidate fail the acceptance check, solve once more "
+        "from the best constant-bank rollout before the previous plan or the baseline "
+        "guidance flies.")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")

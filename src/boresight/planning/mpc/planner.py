@@ -189,11 +189,12 @@ class MPCPlanner:
         try:
             flown, kept = rc.choose(var.fg, r, start, cands, p, x0, dt)
         except RuntimeError:
-            if not s.receding.retry_from_rollouts or any(c.bank is not None for c in cands):
+            if not s.receding.retry_from_rollouts or start.name != "shifted":
                 raise
-            # the shifted plan was the only start and nothing passed: once more from the
+            # the solve from the shifted plan and every candidate failed: once more from the
             # best constant-bank rollout, before the previous plan or the fallback flies
-            cands = rc.rollouts(var.fg, p, x0, dt, s.receding.bank_guesses)
+            cands = [c for c in cands if c.bank is not None] or rc.rollouts(
+                var.fg, p, x0, dt, s.receding.bank_guesses)
             start = min(cands, key=lambda c: c.score)
             r2 = solve(var.cold, tr, start.w, p_cold, bounds=bw, watch=watch,
                        deadline=deadline)

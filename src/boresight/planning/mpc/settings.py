@@ -140,10 +140,9 @@ class RecedingSettings:
     max_lift_gap_g : an unconverged iterate whose normal force is further than this [g] from
         the lift its planned angle of attack makes is not flown (an airframe's planner; None:
         no check).
-    retry_from_rollouts : when neither the solve nor any candidate of a replan passes (the
-        shifted plan was the only start and its solve failed), score the constant-bank
-        rollouts and solve once more from the best, before the previous plan or the fallback
-        flies.
+    retry_from_rollouts : when a replan's solve started from the shifted plan and neither it
+        nor any candidate passes, solve once more from the best constant-bank rollout (scored
+        then if it was not), before the previous plan or the fallback flies.
     """
 
     guesses: str = "lost"
