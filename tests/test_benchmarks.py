@@ -39,6 +39,10 @@ def test_fatrop_replay_restates_the_nlp_so_fatrop_finds_ipopts_solutions(tmp_pat
     """The stage-wise restatement is the same problem: from the same primal starts FATROP ends
     where IPOPT solved to tolerance ends (the planner's own IPOPT stops earlier, at the
     acceptable level, so it is further away)."""
+    import casadi as ca
+
+    if not ca.has_nlpsol("fatrop"):
+        pytest.skip(f"CasADi {ca.__version__} was built without FATROP")
     out = tmp_path / "fatrop.json"
     assert _load("fatrop_replay").main(["--scenario", "ops-sine", "--set", "duration_s=6",
                                         "--repeat", "1", "--out", str(out)]) == 0
