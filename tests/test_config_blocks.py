@@ -64,7 +64,7 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                "deadline_fraction": 0.5, "fine_nodes": 4, "recapture": False, "jit": False,
                "target_path": "forecast", "recovery_s": 4.0, "lift_cap": True,
                "fallback": "rollout", "max_lift_gap_g": 0.5, "pursuit_guess": True,
-               "retry_from_rollouts": False}
+               "retry_from_rollouts": True}
     assert set(changes) == set(MPCSpec.model_fields)
     for name, value in changes.items():
         got = build_mpc_settings(MPCSpec(**{name: value}), ObjectiveSpec())
@@ -79,8 +79,8 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
     assert build_mpc_settings(MPCSpec(lift_cap=True), ObjectiveSpec()).transcription.lift_cap
     assert build_mpc_settings(MPCSpec(fallback="rollout"),
                               ObjectiveSpec()).receding.fallback == "rollout"
-    assert not build_mpc_settings(MPCSpec(retry_from_rollouts=False),
-                                  ObjectiveSpec()).receding.retry_from_rollouts
+    assert build_mpc_settings(MPCSpec(retry_from_rollouts=True),
+                              ObjectiveSpec()).receding.retry_from_rollouts
 
 
 def test_sensor_block_builds_the_detector_it_describes():

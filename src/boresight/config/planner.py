@@ -133,7 +133,8 @@ class MPCSpec(Spec):
         default(RecedingSettings, "retry_from_rollouts"), description="When a replan's solve "
         "from the shifted plan and every candidate fail the acceptance check, solve once more "
         "from the best constant-bank rollout before the previous plan or the baseline "
-        "guidance flies.")
+        "guidance flies (fewer failed replans; on a loaded machine the second solve may meet "
+        "the replan deadline, so the run may not repeat the idle one).")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")

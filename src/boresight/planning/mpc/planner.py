@@ -9,11 +9,11 @@ or the last solve was rejected, constant-bank autopilot rollouts (straight, left
 ``max_iter`` iterations (``max_cold_iter`` from a guess) -- an iteration cap, so a run repeats on
 a loaded machine; (iv) flies the solution if it converged, else the iterate if its shooting
 defects are small, it keeps the envelope on the sub-steps and scores no worse than its start,
-else the best candidate; (v) if none of that passes after a solve from the shifted plan, solves
-once more from the best rollout (``retry_from_rollouts``). The first call solves from every
-guess and keeps the best. A planner
-never raises: on an exception the shifted previous plan (if still safe from the real state),
-then the ``fallback`` planner is flown (``SolverStats.fallback=True``).
+else the best candidate; (v) with ``retry_from_rollouts``, if none of that passes after a
+solve from the shifted plan, solves once more from the best rollout. The first call solves
+from every guess and keeps the best. A planner never raises: on an exception the shifted
+previous plan (if still safe from the real state), then the ``fallback`` planner is flown
+(``SolverStats.fallback=True``).
 """
 
 from __future__ import annotations

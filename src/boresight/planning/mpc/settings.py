@@ -142,7 +142,9 @@ class RecedingSettings:
         no check).
     retry_from_rollouts : when a replan's solve started from the shifted plan and neither it
         nor any candidate passes, solve once more from the best constant-bank rollout (scored
-        then if it was not), before the previous plan or the fallback flies.
+        then if it was not), before the previous plan or the fallback flies. Off by default:
+        the second solve shares the replan's deadline, so on a loaded machine it may be
+        stopped by it and the run no longer repeats the idle one.
     """
 
     guesses: str = "lost"
@@ -159,7 +161,7 @@ class RecedingSettings:
     max_lift_gap_g: float | None = None
     pursuit_guess: bool = False
     pursuit_gain: float = 1.5
-    retry_from_rollouts: bool = True
+    retry_from_rollouts: bool = False
 
     def __post_init__(self) -> None:
         if self.guesses not in ("always", "lost", "never"):
