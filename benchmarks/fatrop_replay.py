@@ -130,19 +130,18 @@ class StageNLP:
             "record_time": True, "calc_lam_p": False})
 
     def to_stages(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
-        N, blk = self.N, w.reshape(self.N, 18)
-        S = np.vstack([p[0:12] / X_SCALE, blk[:, :12]])
-        Vp = np.vstack([p[12:18] / self.tr.u_scale, blk[:, 12:]])
-        out = np.empty(self.nw)
-        for k in range(N):
-            out[24 * k:24 * k + 24] = np.r_[S[k], Vp[k], blk[k, 12:]]
-        out[24 * N:] = np.r_[S[N], Vp[N]]
-        return out
+        """The MPC's variables ``[z_k; v_k]`` (node-end states, controls) in stage order
+        ``X_0, U_0, ..., X_N`` with ``X_k = [s_k; v_{k-1}]``; ``x0`` and ``u_prev`` from ``p``."""
+        blk = w.reshape(self.N, 18)
+        S = np.vstack([p[0:12] / X_SCALE, blk[:, :12]])                 # s_0 .. s_N
+        Vp = np.vstack([p[12:18] / self.tr.u_scale, blk[:, 12:]])       # v_{-1} .. v_{N-1}
+        stages = np.hstack([S[:-1], Vp[:-1], blk[:, 12:]])              # (N, NS + NU)
+        return np.r_[stages.ravel(), S[-1], Vp[-1]]
 
     def from_stages(self, x: np.ndarray) -> np.ndarray:
-        N = self.N
-        return np.hstack([np.array([x[24 * (k + 1):24 * (k + 1) + 12] for k in range(N)]),
-                          np.array([x[24 * k + 18:24 * k + 24] for k in range(N)])]).ravel()
+        stages = x[:(NS + NU) * self.N].reshape(self.N, NS + NU)
+        ends = np.vstack([stages[1:, :12], x[(NS + NU) * self.N:][None, :12]])   # s_1 .. s_N
+        return np.hstack([ends, stages[:, NS:]]).ravel()
 
     def bounds(self, w_bounds, p: np.ndarray) -> tuple[np.ndarray, ...]:
         N, tr, b = self.N, self.tr, w_bounds
