@@ -237,6 +237,20 @@ def test_lost_rule():
     assert is_lost(10.0, None, on) is False    # the truth is never lost
 
 
+def test_when_a_replan_scores_the_rollouts_beside_the_shifted_plan():
+    from boresight.planning.mpc.receding import want_guesses
+    cases = [(seen, lost, rejected) for seen in (True, False) for lost in (True, False)
+             for rejected in (True, False)]
+    for seen, lost, rejected in cases:
+        assert want_guesses("always", seen, lost, rejected)
+        assert not want_guesses("never", seen, lost, rejected)
+        assert want_guesses("stuck", seen, lost, rejected) == rejected
+        assert want_guesses("unseen", seen, lost, rejected) == (lost or rejected or not seen)
+    # a blind turn-around (out of view, even lost to the filter) keeps the shifted plan
+    assert not want_guesses("stuck", False, True, False)
+    assert want_guesses("unseen", False, False, False)
+
+
 def _expected_view(planner, plan, sigma_pos, weights):
     """Exact expected in-view fraction of the plan's node states over the sigma points."""
     cam = planner.camera
@@ -328,8 +342,7 @@ def test_lost_rule_reads_the_last_measurement_of_any_frame():
 
 
 def test_shifted_plan_starts_at_the_node_in_force():
-    from boresight.planning.base import Plan, SolverStats
-    from boresight.planning.mpc.receding import shift_plan
+    from boresight.planning.base import Plan, SolverStats, shift_plan
 
     U = np.arange(10 * 6, dtype=float).reshape(10, 6)
     plan = Plan(t0=0.0, horizon_s=6.25, node_dt=0.625, controls=U,
@@ -489,3 +502,84 @@ def test_the_oracle_path_is_the_true_future_and_on_a_straight_target_the_predict
     a, b = runs["constant-velocity"], runs["oracle"]
     assert np.array_equal(a.visible, b.visible)
     assert np.max(np.abs(a.x[:, :3] - b.x[:, :3])) < 0.05
+
+
+def test_a_grown_horizon_flies_its_new_seconds_on_the_autopilot_not_held_forces(parts):
+    """eq. 27 growing the horizon back (6 s -> 10 s): the shifted plan's new seconds beyond
+    the old horizon either hold the last node's forces and moments open loop or, past
+    ``hold_tail_s``, are the autopilot holding the plan's end bank. The nodes inside the old
+    horizon are the same either way; the held tail leaves the envelope, the autopilot's does
+    not and ends at the end bank, level."""
+    from dataclasses import replace
+
+    from boresight.planning.mpc.receding import Solution
+    from boresight.planning.mpc.settings import RecedingSettings
+
+    params, env, _ = parts
+    out = {}
+    for hold in (None, 2.0):
+        s = replace(FAST, receding=RecedingSettings(hold_tail_s=hold))
+        rec = _planner(parts, s).receding
+        N = rec.tr.N
+        x0 = initial_state(north=0.0, east=0.0, altitude=150.0, airspeed=20.0, heading=0.0)
+        bank = math.radians(30.0)
+        w, _ = rec.rollout(x0, 6.0 / N, bank, 20.0)      # a 6-s plan in a steady 30-deg turn
+        X, _ = rec.tr.unpack(w)
+        prev = Solution(0.0, 6.0 / N, w, None, None, x0)
+        sh = rec.shifted(prev, 1.0, 10.0 / N, X[int(round(N / 6.0)) - 1])  # 1 s on, 10 s ahead
+        out[hold] = (rec, sh, X[-1])
+    (rec, held, end), (_, flown, _) = out[None], out[2.0]
+    Xh, Uh = rec.tr.unpack(held.w)
+    Xa, Ua = rec.tr.unpack(flown.w)
+    t_s, lens = rec.tr.node_times()
+    inside = 1.0 + 10.0 / N * (t_s + lens) <= 6.0 + 1e-9
+    assert inside.sum() == 5 and not inside[5:].any()
+    np.testing.assert_array_equal(Xh[inside], Xa[inside])
+    np.testing.assert_array_equal(Uh[inside], Ua[inside])
+    assert not np.array_equal(Xh[~inside], Xa[~inside])
+    tail = Xa[~inside]
+    assert max(env.excess(tail.T).values()) == 0.0
+    np.testing.assert_allclose(tail[:, 6], end[6], atol=math.radians(2.0))   # the end bank
+    np.testing.assert_allclose(tail[:, 7], 0.0, atol=math.radians(2.0))      # level pitch
+    np.testing.assert_allclose(np.linalg.norm(tail[:, 3:6], axis=1), 20.0, atol=0.5)
+    # the same length held open loop: the forces of a turn held through 5 s drift off it
+    assert np.max(np.abs(Xh[~inside][:, 6] - end[6])) > np.max(np.abs(tail[:, 6] - end[6]))
+
+
+@pytest.mark.parametrize("bank_deg", [35.0, -35.0, 45.0])
+def test_a_constant_bank_rollout_on_long_nodes_stays_in_the_envelope(parts, bank_deg):
+    """The autopilot of a rollout is stepped at most ``rollout_step_s`` at a time with its
+    control held: on 1-s nodes of 3 sub-steps a 0.33-s step made the body-rate loop (8/s)
+    oscillate out of the envelope; the default step keeps the turn steady and coordinated."""
+    rec = _planner(parts).receding
+    N = rec.tr.N
+    x0 = initial_state(north=0.0, east=0.0, altitude=150.0, airspeed=20.0, heading=0.0)
+    _, xs = rec.rollout(x0, 10.0 / N, math.radians(bank_deg), 20.0)  # 1-s nodes
+    assert max(parts[1].excess(xs.T).values()) == 0.0
+    late = xs[len(xs) // 2:]
+    bank = min(abs(math.radians(bank_deg)), 0.92 * parts[1].roll_max)   # the autopilot margin
+    np.testing.assert_allclose(np.abs(late[:, 6]), bank, atol=math.radians(1.0))
+    va = np.linalg.norm(late[:, 3:6], axis=1)
+    assert np.degrees(np.max(np.abs(np.arcsin(late[:, 4:6] / va[:, None])))) < 0.5  # beta, alpha
+
+
+def test_a_plan_sees_ahead_only_if_the_target_is_in_view_at_some_node(parts):
+    """The rule that scores the rollouts when the shifted plan has given up: a straight plan
+    that passes over the predicted target sees it ahead; the same plan with the target behind
+    it, or far to the side, does not."""
+    rec = _planner(parts).receding
+    N = rec.tr.N
+    dt = 10.0 / N
+    x0 = initial_state(north=0.0, east=0.0, altitude=150.0, airspeed=20.0, heading=0.0)
+    w, _ = rec.rollout(x0, dt, 0.0, 20.0)                 # 200 m north in 10 s
+
+    def path(north, east):
+        pos = np.tile([north, east], (N, 1)).astype(float)
+        return NodeTargets(pos=pos, vel=np.zeros((N, 2)), down=0.0, tau_extra=np.zeros(N),
+                           rho=np.zeros(N))
+
+    assert rec.sees_ahead(w, path(150.0, 0.0), dt)        # passed over at ~7.5 s
+    assert not rec.sees_ahead(w, path(-300.0, 0.0), dt)   # behind
+    assert not rec.sees_ahead(w, path(100.0, 400.0), dt)  # far to the side
+    rec.camera = None                                     # no camera: nothing to judge
+    assert rec.sees_ahead(w, path(-300.0, 0.0), dt)

@@ -123,7 +123,7 @@ def test_the_widening_is_the_start_excess_and_gone_by_recovery_s():
 
 
 def test_with_no_candidate_inside_a_wing_flies_the_rollout_that_leaves_the_envelope_least():
-    """Diving at 35 deg, 50 m up (floor 40 m): the NLP is infeasible and every candidate
+    """Diving at 40 deg, 48 m up (floor 40 m): the NLP is infeasible and every candidate
     passes the floor. The baseline fallback flies the pursuit guidance; ``fallback: rollout``
     flies the constant-bank rollout whose trajectory goes least far out -- a setpoint law of
     one bank and a level flight path, what the inner loop of a wing flies."""
@@ -131,8 +131,9 @@ def test_with_no_candidate_inside_a_wing_flies_the_rollout_that_leaves_the_envel
 
     from boresight.planning.mpc.settings import RecedingSettings
 
-    x0 = initial_state(north=-60.0, east=20.0, altitude=50.0, airspeed=25.0, heading=0.0)
-    x0[7] = math.radians(-35.0)
+    # (at 35 deg and 50 m the straight rollout pulls up inside the accept tolerances)
+    x0 = initial_state(north=-60.0, east=20.0, altitude=48.0, airspeed=25.0, heading=0.0)
+    x0[7] = math.radians(-40.0)
     tgt = TARGET.state(0.0)
     base = _planner().plan(0.0, x0, tgt)
     assert base.stats.fallback and base.stats.status.startswith("fallback baseline")
@@ -165,8 +166,8 @@ def test_the_run_record_says_what_flew_when_the_solve_did_not():
     from boresight.planning.mpc.settings import RecedingSettings
     from boresight.sim.closed_loop import plan_record
 
-    x0 = initial_state(north=-60.0, east=20.0, altitude=50.0, airspeed=25.0, heading=0.0)
-    x0[7] = math.radians(-35.0)
+    x0 = initial_state(north=-60.0, east=20.0, altitude=48.0, airspeed=25.0, heading=0.0)
+    x0[7] = math.radians(-40.0)
     tgt = TARGET.state(0.0)
     base = plan_record(_planner().plan(0.0, x0, tgt), 0.0)
     pl = _planner()

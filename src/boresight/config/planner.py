@@ -18,6 +18,7 @@ from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.planning.horizon import DynamicHorizon, FixedHorizon, HorizonPolicy
 from boresight.planning.mpc.settings import (
     FALLBACKS,
+    GUESSES,
     TARGET_PATHS,
     MPCSettings,
     RecaptureSettings,
@@ -125,6 +126,12 @@ class MPCSpec(Spec):
         default(RecedingSettings, "max_lift_gap_g"), gt=0, le=10, description="On an airframe "
         "with a lift curve, an unconverged iterate whose normal force is further than this from "
         "the lift its planned angle of attack makes is not flown; None: no check.")
+    guesses: Literal[GUESSES] = Field(
+        default(RecedingSettings, "guesses"), description="When a replan also scores the "
+        "constant-bank autopilot rollouts (and the pursuit guess) as starts beside the shifted "
+        "plan: 'stuck', when the last solve was rejected or the shifted plan has the predicted "
+        "target in view at no node; 'unseen', also whenever the target is out of view or "
+        "lost; always; never.")
     pursuit_guess: bool = Field(
         default(RecedingSettings, "pursuit_guess"), description="With the constant-bank "
         "rollouts a replan starts from when the target is out of view, also one that turns "
@@ -135,6 +142,12 @@ class MPCSpec(Spec):
         "from the best constant-bank rollout before the previous plan or the baseline "
         "guidance flies (fewer failed replans; on a loaded machine the second solve may meet "
         "the replan deadline, so the run may not repeat the idle one).")
+    hold_tail_s: float | None = Field(
+        default(RecedingSettings, "hold_tail_s"), ge=0, description="The shifted previous "
+        "plan holds its last forces and moments over the seconds beyond its old horizon (eq. "
+        "27 growing the horizon back, the last node of a fixed one) when they are at most "
+        "this many (null: always); a longer tail is flown by the autopilot holding its end "
+        "bank at level pitch.")
     jit: bool = Field(default(SolverSettings, "jit"), description="Compile the solver's "
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")
@@ -181,7 +194,9 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
                       path=spec.target_path),
         receding=rep(RecedingSettings(), fallback=spec.fallback,
                      max_lift_gap_g=spec.max_lift_gap_g, pursuit_guess=spec.pursuit_guess,
-                     retry_from_rollouts=spec.retry_from_rollouts))
+                     guesses=spec.guesses,
+                     retry_from_rollouts=spec.retry_from_rollouts,
+                     hold_tail_s=spec.hold_tail_s))
 
 
 def build_planner(spec: PlannerSpec, objective: ObjectiveSpec, params: AircraftParams,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -12,7 +13,8 @@ from boresight.estimation.base import Estimate
 from boresight.planning.inner_loop import Setpoint
 from boresight.target import TargetState
 
-__all__ = ["Plan", "SolverStats", "Planner", "TargetEstimate"]
+__all__ = ["Plan", "SolverStats", "Planner", "TargetEstimate", "shift_plan",
+           "resample_uniform", "with_stats"]
 
 #: What the planner knows of the target: the target state (north, east, down, speed, heading).
 TargetEstimate = TargetState
@@ -93,3 +95,37 @@ class Planner(Protocol):
         body velocity is relative to the air as the planner believes it, ``wind`` [m/s, NED]
         the steady wind it believes in (None: no wind)."""
         ...
+
+
+def shift_plan(plan: Plan, t: float) -> Plan | None:
+    """``plan`` from the node in force at ``t`` on (``floor((t - t0) / node_dt)``), or None
+    for a plan without node controls."""
+    if plan.controls is None or plan.node_dt <= 0.0:
+        return None
+    k0 = max(0, int(math.floor((t - plan.t0) / plan.node_dt + 1e-9)))
+    rest = plan.controls[k0:]
+    if len(rest) == 0:
+        return None
+    states = plan.predicted_states[k0:] if plan.predicted_states is not None else None
+    return Plan(t0=plan.t0 + k0 * plan.node_dt, horizon_s=len(rest) * plan.node_dt,
+                node_dt=plan.node_dt, controls=rest.copy(), feedback=plan.feedback,
+                predicted_states=states, stats=plan.stats, info=dict(plan.info))
+
+
+def resample_uniform(U: np.ndarray, dt: float, lens: np.ndarray) -> np.ndarray:
+    """Controls of a non-uniform node grid on a uniform grid of ``dt * min(lens)``."""
+    h = dt * float(np.min(lens))
+    ends = dt * np.cumsum(lens)
+    tk = h * np.arange(int(round(ends[-1] / h)))
+    return U[np.clip(np.searchsorted(ends, tk + 1e-9, side="right"), 0, len(U) - 1)]
+
+
+def with_stats(plan: Plan, stats: SolverStats, info: dict[str, float],
+               horizon_s: float | None = None) -> Plan:
+    """``plan`` with other solver statistics and info (and the horizon of the replan that
+    chose it: eq. 27 runs whatever is flown)."""
+    return Plan(t0=plan.t0, horizon_s=plan.horizon_s if horizon_s is None else horizon_s,
+                node_dt=plan.node_dt,
+                controls=plan.controls, feedback=plan.feedback,
+                predicted_states=plan.predicted_states, stats=stats, info=info,
+                setpoint_law=plan.setpoint_law, predicted_t=plan.predicted_t)

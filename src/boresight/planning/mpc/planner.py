@@ -28,7 +28,14 @@ import numpy as np
 from boresight.aircraft import AircraftParams, Envelope
 from boresight.camera import Camera, Mount
 from boresight.estimation.base import Estimate
-from boresight.planning.base import Plan, Planner, SolverStats
+from boresight.planning.base import (
+    Plan,
+    Planner,
+    SolverStats,
+    resample_uniform,
+    shift_plan,
+    with_stats,
+)
 from boresight.planning.horizon import FixedHorizon, HorizonPolicy
 from boresight.planning.inner_loop import Setpoint
 from boresight.planning.mpc.recapture import is_lost, node_targets, oracle_targets
@@ -36,9 +43,7 @@ from boresight.planning.mpc.receding import (
     Candidate,
     Receding,
     Solution,
-    resample_uniform,
-    shift_plan,
-    with_stats,
+    want_guesses,
 )
 from boresight.planning.mpc.recovery import start_bounds
 from boresight.planning.mpc.settings import MPCSettings
@@ -78,6 +83,7 @@ class MPCPlanner:
         self.solvers = [Solvers(v, self.s.solver, self.tr, self.s.receding.accept_defect)
                         for v in self.tr.variants]
         self.receding = Receding(self.tr, params, envelope, self.s.receding)
+        self.receding.camera = camera
         self.build_time_s = time.perf_counter() - t0
         sv = self.s.solver
         #: wall-clock budget of one replan: a fraction of the replan period (or a set cap)
@@ -172,7 +178,8 @@ class MPCPlanner:
         p, p_cold = params(s.reward.tau), params(s.reward.tau_cold)
         bw = rc.bounds = start_bounds(tr, x0, p, dt)
         cands = rc.candidates(var.fg, self._prev, t, dt, x0, p,
-                              want_guesses=not seen or lost or self._rejected, path=path)
+                              want_guesses=want_guesses(s.receding.guesses, seen, lost,
+                                                        self._rejected), path=path)
         best = start = min(cands, key=lambda c: c.score)
         if cands[0].name == "shifted" and cands[0].score <= best.score + s.receding.switch_margin:
             start = cands[0]

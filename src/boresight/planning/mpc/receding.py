@@ -18,14 +18,14 @@ import numpy as np
 from boresight.aircraft import AircraftParams, Envelope, rk4_step
 from boresight.frames import R_bv
 from boresight.planning.autopilot import Autopilot
-from boresight.planning.base import Plan, SolverStats
+from boresight.planning.base import Plan
 from boresight.planning.mpc.layout import NodeTargets
 from boresight.planning.mpc.lift import lift_gap
 from boresight.planning.mpc.recovery import Bounds
 from boresight.planning.mpc.settings import RecedingSettings
 from boresight.planning.mpc.transcription import Transcription
 
-__all__ = ["Solution", "Candidate", "Receding", "shift_plan", "resample_uniform"]
+__all__ = ["Solution", "Candidate", "Receding", "want_guesses"]
 
 
 @dataclass
@@ -62,6 +62,7 @@ class Receding:
         self.autopilot = Autopilot(params, envelope)
         self.wind = np.zeros(3)   # steady wind of this replan (the air-relative model's)
         self.bounds: Bounds | None = None   # this replan's NLP bounds (None: the transcription's)
+        self.camera: Any = None   # the planner's camera (:meth:`sees_ahead`)
         self._maps: dict[int, Any] = {}
 
     # --- trajectories --------------------------------------------------------------------
@@ -112,13 +113,21 @@ class Receding:
              bank_law: Any) -> tuple[np.ndarray, np.ndarray]:
         """The autopilot flown at ``bank_law(node, time into the node, state)`` (see
         :meth:`rollout`)."""
+        X, U, subs = self._fly_nodes(x0, dt, va, bank_law, range(self.tr.N))
+        return self.tr.pack(X, U), np.array(subs)
+
+    def _fly_nodes(self, x0: np.ndarray, dt: float, va: float, bank_law: Any,
+                   nodes: range) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+        """The autopilot flown from ``x0`` over ``nodes`` (consecutive): node-end states and
+        node-averaged controls of every node (rows outside ``nodes`` unset) and the sub-step
+        states of those flown."""
         tr = self.tr
         N, M = tr.N, tr.M
         _, lens = tr.node_times()
         lo, hi = tr.u_bounds(-1), tr.u_bounds(1)
         X, U, subs = np.empty((N, 12)), np.zeros((N, 6)), []
         x = np.asarray(x0, dtype=float)
-        for k in range(N):
+        for k in nodes:
             h = dt * lens[k] / M
             n_fine = max(1, math.ceil(h / self.s.rollout_step_s - 1e-9))
             tk = 0.0
@@ -130,7 +139,7 @@ class Receding:
                     tk += h / n_fine
                 subs.append(x)
             X[k] = x
-        return tr.pack(X, U), np.array(subs)
+        return X, U, subs
 
     def shifted(self, prev: Solution | None, t: float, dt: float,
                 x0: np.ndarray) -> Solution | None:
@@ -140,7 +149,8 @@ class Receding:
         middle. Its end state is the old node-end state where the two grids meet (a whole
         number of nodes shifted: exact), else the old node's start state integrated with its
         control up to the new end (a long node split into short ones: exact up to the RK4 step);
-        beyond the old horizon the last control is held."""
+        beyond the old horizon the last control is held, or, when that is more than
+        ``hold_tail_s``, the autopilot flies on at the plan's end bank."""
         if prev is None:
             return None
         tr = self.tr
@@ -169,6 +179,17 @@ class Receding:
                 np.array(xs).T, np.array(us).T, np.array(hs)[None, :],
                 np.repeat(np.reshape(self.wind, (3, 1)), len(ks), axis=1)))
             Xn[list(ks)] = ends.reshape(12, len(ks), M)[:, :, M - 1].T
+        hold_s = self.s.hold_tail_s
+        if beyond and hold_s is not None and b_new[-1] - b_old[-1] > hold_s:
+            # the new seconds flown by the autopilot holding the plan's end bank at level
+            # pitch, instead of its last forces and moments held open loop
+            x = Xn[beyond[0] - 1] if beyond[0] > 0 else np.asarray(x0, dtype=float)
+            bank_max = max(self.s.bank_guesses)
+            bank = float(np.clip(x[6], -bank_max, bank_max))
+            Xt, Ut, _ = self._fly_nodes(x, dt, self.rollout_airspeed(x), lambda k, tk, xx: bank,
+                                        range(beyond[0], N))
+            Xn[beyond], Un[beyond] = Xt[beyond], Ut[beyond]
+            beyond = []
         for k in beyond:                      # each from the one before (the last nodes)
             x = Xn[k - 1] if k > 0 else x0
             Xn[k] = np.asarray(tr.integrate(x, Un[k], b_new[k] - a_new[k], self.wind))[:, M - 1]
@@ -239,14 +260,16 @@ class Receding:
                    p: np.ndarray, want_guesses: bool,
                    path: NodeTargets | None = None) -> list[Candidate]:
         """Scored candidates: the shifted previous solution first, then autopilot rollouts
-        (when there is no previous solution or ``want_guesses`` and guesses are not "never"),
+        (when there is no previous solution or ``want_guesses``: :func:`want_guesses`),
         with ``pursuit_guess`` the :meth:`pursuit` of ``path`` (the predicted target) too."""
         s = self.s
         out = []
         sh = self.shifted(prev, t, dt, x0)
         if sh is not None:
             out.append(self.score(fg, "shifted", sh.w, p, x0, dt, sh.lam_x, sh.lam_g))
-        if sh is None or s.guesses == "always" or (s.guesses == "lost" and want_guesses):
+            if s.guesses == "stuck" and not want_guesses and path is not None:
+                want_guesses = not self.sees_ahead(sh.w, path, dt)   # the plan gave up
+        if sh is None or want_guesses:
             out += self.rollouts(fg, p, x0, dt, s.bank_guesses if s.guesses != "never"
                                  else s.bank_guesses[:1])
             if s.pursuit_guess and path is not None and s.guesses != "never":
@@ -254,6 +277,17 @@ class Receding:
                 w, xsub = self.pursuit(x0, dt, path.pos, path.vel, va)
                 out.append(self.score(fg, "guess pursuit", w, p, x0, dt, xsub=xsub, va=va))
         return out
+
+    def sees_ahead(self, w: np.ndarray, path: NodeTargets, dt: float) -> bool:
+        """Whether the plan ``w`` has the predicted target ``path`` in the camera's view at
+        any node end (always, without a camera)."""
+        if self.camera is None:
+            return True
+        X, _ = self.tr.unpack(w)
+        _, lens = self.tr.node_times()
+        ends = path.pos + path.vel * (dt * lens)[:, None]
+        return any(self.camera.sees(X[k, :3], X[k, 6:9], (ends[k, 0], ends[k, 1], path.down))
+                   for k in range(self.tr.N))
 
     def rollouts(self, fg: Any, p: np.ndarray, x0: np.ndarray, dt: float,
                  banks: tuple[float, ...]) -> list[Candidate]:
@@ -336,35 +370,10 @@ class Receding:
         return all(v <= lim.get(k, s.accept_excess_deg) + start[k] for k, v in ex.items())
 
 
-def shift_plan(plan: Plan, t: float) -> Plan | None:
-    """``plan`` from the node in force at ``t`` on (``floor((t - t0) / node_dt)``), or None
-    for a plan without node controls."""
-    if plan.controls is None or plan.node_dt <= 0.0:
-        return None
-    k0 = max(0, int(math.floor((t - plan.t0) / plan.node_dt + 1e-9)))
-    rest = plan.controls[k0:]
-    if len(rest) == 0:
-        return None
-    states = plan.predicted_states[k0:] if plan.predicted_states is not None else None
-    return Plan(t0=plan.t0 + k0 * plan.node_dt, horizon_s=len(rest) * plan.node_dt,
-                node_dt=plan.node_dt, controls=rest.copy(), feedback=plan.feedback,
-                predicted_states=states, stats=plan.stats, info=dict(plan.info))
-
-
-def resample_uniform(U: np.ndarray, dt: float, lens: np.ndarray) -> np.ndarray:
-    """Controls of a non-uniform node grid on a uniform grid of ``dt * min(lens)``."""
-    h = dt * float(np.min(lens))
-    ends = dt * np.cumsum(lens)
-    tk = h * np.arange(int(round(ends[-1] / h)))
-    return U[np.clip(np.searchsorted(ends, tk + 1e-9, side="right"), 0, len(U) - 1)]
-
-
-def with_stats(plan: Plan, stats: SolverStats, info: dict[str, float],
-               horizon_s: float | None = None) -> Plan:
-    """``plan`` with other solver statistics and info (and the horizon of the replan that
-    chose it: eq. 27 runs whatever is flown)."""
-    return Plan(t0=plan.t0, horizon_s=plan.horizon_s if horizon_s is None else horizon_s,
-                node_dt=plan.node_dt,
-                controls=plan.controls, feedback=plan.feedback,
-                predicted_states=plan.predicted_states, stats=stats, info=info,
-                setpoint_law=plan.setpoint_law, predicted_t=plan.predicted_t)
+def want_guesses(mode: str, seen: bool, lost: bool, rejected: bool) -> bool:
+    """Whether a replan scores the autopilot rollouts beside the shifted plan (``guesses``,
+    :class:`~.settings.RecedingSettings`): "always"; "stuck" -- the last solve was rejected
+    (and, in :meth:`Receding.candidates`, when the shifted plan has the predicted target in
+    view at no node); "unseen" -- also whenever the target is out of view or lost; "never"."""
+    return mode == "always" or (mode != "never" and (rejected or (mode == "unseen"
+                                                                  and (lost or not seen))))

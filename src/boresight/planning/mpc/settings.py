@@ -121,11 +121,17 @@ class SolverSettings:
 class RecedingSettings:
     """The receding-horizon policy: candidates, what may be flown, fallbacks.
 
-    guesses : when to roll out the ``bank_guesses``: "always", "lost" (first call, target not
-        in view, recapture, or after a rejected solve), "never".
+    guesses : when to roll out and score the ``bank_guesses`` beside the shifted plan:
+        "always"; "stuck" (the last solve was rejected, or the shifted plan has the predicted
+        target in view at no node); "unseen" (also whenever the target is out of view or
+        lost); "never". The first call always starts from them.
     bank_guesses : constant-bank autopilot rollouts scored as candidates [rad].
     switch_margin : a guess replaces the shifted plan only if it scores better by this much.
-    rollout_step_s : the rollouts update the autopilot control at least this often [s].
+    rollout_step_s : the rollouts update the autopilot control at least this often [s]. The
+        control is held between updates, so its fastest loop (body rates, ``k_rate`` = 8/s)
+        is stable only for steps under 2 / k_rate = 0.25 s: at 0.35 s a 35-degree rollout on
+        1-s nodes oscillates out of the envelope (angle of attack and sideslip 5-6 degrees
+        past their limits); 0.2 s damps it.
     accept_excess_deg, accept_excess_mps, accept_excess_m : largest envelope excess on the
         sub-step grid (angles and rates / airspeed / altitude) of a plan that is flown.
     accept_defect : largest scaled shooting defect of an unconverged iterate that is flown.
@@ -145,12 +151,17 @@ class RecedingSettings:
         then if it was not), before the previous plan or the fallback flies. Off by default:
         the second solve shares the replan's deadline, so on a loaded machine it may be
         stopped by it and the run no longer repeats the idle one.
+    hold_tail_s : the shifted previous plan holds its last forces and moments open loop over
+        the seconds beyond the old horizon (eq. 27 growing the horizon back, the last node of
+        a fixed one) when they are at most this many [s] (None: always); a longer tail is
+        flown by the attitude autopilot holding the plan's end bank (within the largest bank
+        guess) at level pitch and the current airspeed.
     """
 
-    guesses: str = "lost"
+    guesses: str = "stuck"
     bank_guesses: tuple[float, ...] = (0.0, math.radians(35.0), -math.radians(35.0))
     switch_margin: float = 0.5
-    rollout_step_s: float = 0.35
+    rollout_step_s: float = 0.2
     accept_excess_deg: float = 0.5
     accept_excess_mps: float = 0.3
     accept_excess_m: float = 1.0
@@ -162,16 +173,20 @@ class RecedingSettings:
     pursuit_guess: bool = False
     pursuit_gain: float = 1.5
     retry_from_rollouts: bool = False
+    hold_tail_s: float | None = None
 
     def __post_init__(self) -> None:
-        if self.guesses not in ("always", "lost", "never"):
-            raise ValueError(f"guesses must be 'always', 'lost' or 'never', got {self.guesses!r}")
+        if self.guesses not in GUESSES:
+            raise ValueError(f"guesses must be one of {GUESSES}, got {self.guesses!r}")
         if self.fallback not in FALLBACKS:
             raise ValueError(f"fallback must be one of {FALLBACKS}, got {self.fallback!r}")
 
 
 #: what flies when no candidate keeps the envelope
 FALLBACKS = ("baseline", "rollout")
+
+#: when a replan scores the autopilot rollouts beside the shifted plan
+GUESSES = ("always", "stuck", "unseen", "never")
 
 #: the mean paths a manoeuvring filter's estimate can be planned against (and the oracle: the
 #: target's true future, a diagnostic of what the prediction costs)
