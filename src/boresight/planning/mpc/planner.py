@@ -82,8 +82,7 @@ class MPCPlanner:
         self.tr = Transcription(params, envelope, self.s, on_build)
         self.solvers = [Solvers(v, self.s.solver, self.tr, self.s.receding.accept_defect)
                         for v in self.tr.variants]
-        self.receding = Receding(self.tr, params, envelope, self.s.receding)
-        self.receding.camera = camera
+        self.receding = Receding(self.tr, params, envelope, self.s.receding, camera)
         self.build_time_s = time.perf_counter() - t0
         sv = self.s.solver
         #: wall-clock budget of one replan: a fraction of the replan period (or a set cap)
@@ -178,8 +177,8 @@ class MPCPlanner:
         p, p_cold = params(s.reward.tau), params(s.reward.tau_cold)
         bw = rc.bounds = start_bounds(tr, x0, p, dt)
         cands = rc.candidates(var.fg, self._prev, t, dt, x0, p,
-                              want_guesses=want_guesses(s.receding.guesses, seen, lost,
-                                                        self._rejected), path=path)
+                              want=want_guesses(s.receding.guesses, seen, lost,
+                                                self._rejected), path=path)
         best = start = min(cands, key=lambda c: c.score)
         if cands[0].name == "shifted" and cands[0].score <= best.score + s.receding.switch_margin:
             start = cands[0]

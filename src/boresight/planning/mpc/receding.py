@@ -57,12 +57,12 @@ class Receding:
     """Candidates and checks on one :class:`Transcription`."""
 
     def __init__(self, tr: Transcription, params: AircraftParams, envelope: Envelope,
-                 settings: RecedingSettings) -> None:
+                 settings: RecedingSettings, camera: Any = None) -> None:
         self.tr, self.params, self.env, self.s = tr, params, envelope, settings
         self.autopilot = Autopilot(params, envelope)
         self.wind = np.zeros(3)   # steady wind of this replan (the air-relative model's)
         self.bounds: Bounds | None = None   # this replan's NLP bounds (None: the transcription's)
-        self.camera: Any = None   # the planner's camera (:meth:`sees_ahead`)
+        self.camera = camera   # the planner's camera (:meth:`sees_ahead`; None: not judged)
         self._maps: dict[int, Any] = {}
 
     # --- trajectories --------------------------------------------------------------------
@@ -257,19 +257,19 @@ class Receding:
                          lam_x, lam_g, bank, va, defect)
 
     def candidates(self, fg: Any, prev: Solution | None, t: float, dt: float, x0: np.ndarray,
-                   p: np.ndarray, want_guesses: bool,
+                   p: np.ndarray, want: bool,
                    path: NodeTargets | None = None) -> list[Candidate]:
         """Scored candidates: the shifted previous solution first, then autopilot rollouts
-        (when there is no previous solution or ``want_guesses``: :func:`want_guesses`),
+        (when there is no previous solution or ``want``: :func:`want_guesses`),
         with ``pursuit_guess`` the :meth:`pursuit` of ``path`` (the predicted target) too."""
         s = self.s
         out = []
         sh = self.shifted(prev, t, dt, x0)
         if sh is not None:
             out.append(self.score(fg, "shifted", sh.w, p, x0, dt, sh.lam_x, sh.lam_g))
-            if s.guesses == "stuck" and not want_guesses and path is not None:
-                want_guesses = not self.sees_ahead(sh.w, path, dt)   # the plan gave up
-        if sh is None or want_guesses:
+            if s.guesses == "stuck" and not want and path is not None:
+                want = not self.sees_ahead(sh.w, path, dt)   # the plan has given up
+        if sh is None or want:
             out += self.rollouts(fg, p, x0, dt, s.bank_guesses if s.guesses != "never"
                                  else s.bank_guesses[:1])
             if s.pursuit_guess and path is not None and s.guesses != "never":
