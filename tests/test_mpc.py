@@ -508,8 +508,8 @@ def test_a_grown_horizon_flies_its_new_seconds_on_the_autopilot_not_held_forces(
     """eq. 27 growing the horizon back (6 s -> 10 s): the shifted plan's new seconds beyond
     the old horizon either hold the last node's forces and moments open loop or, past
     ``hold_tail_s``, are the autopilot holding the plan's end bank. The nodes inside the old
-    horizon are the same either way; the held tail leaves the envelope, the autopilot's does
-    not and ends at the end bank, level."""
+    horizon are the same either way; the autopilot's tail keeps the envelope at the end bank,
+    level, and stays nearer that bank than the held forces do."""
     from dataclasses import replace
 
     from boresight.planning.mpc.receding import Solution
