@@ -2,8 +2,9 @@
 (:mod:`.transcription`), IPOPT (:mod:`.solver`), the receding-horizon policy
 (:mod:`.receding`) and recapture (:mod:`.recapture`).
 
-Each replan (i) scores the shifted previous solution and, when the target is out of view, lost
-or the last solve was rejected, constant-bank autopilot rollouts (straight, left, right);
+Each replan (i) scores the shifted previous solution and, when the last solve was rejected or
+the shifted plan has the predicted target in view at no node (``guesses``), constant-bank
+autopilot rollouts (straight, left, right);
 (ii) starts from the best -- the shifted plan unless a guess beats it by ``switch_margin``;
 (iii) runs ONE IPOPT solve from it (primal + dual warm start for the shifted plan) capped at
 ``max_iter`` iterations (``max_cold_iter`` from a guess) -- an iteration cap, so a run repeats on
@@ -43,7 +44,6 @@ from boresight.planning.mpc.receding import (
     Candidate,
     Receding,
     Solution,
-    want_guesses,
 )
 from boresight.planning.mpc.recovery import start_bounds
 from boresight.planning.mpc.settings import MPCSettings
@@ -176,9 +176,8 @@ class MPCPlanner:
 
         p, p_cold = params(s.reward.tau), params(s.reward.tau_cold)
         bw = rc.bounds = start_bounds(tr, x0, p, dt)
-        cands = rc.candidates(var.fg, self._prev, t, dt, x0, p,
-                              want=want_guesses(s.receding.guesses, seen, lost,
-                                                self._rejected), path=path)
+        cands = rc.candidates(var.fg, self._prev, t, dt, x0, p, seen, lost, self._rejected,
+                              path=path)
         best = start = min(cands, key=lambda c: c.score)
         if cands[0].name == "shifted" and cands[0].score <= best.score + s.receding.switch_margin:
             start = cands[0]

@@ -257,19 +257,22 @@ class Receding:
                          lam_x, lam_g, bank, va, defect)
 
     def candidates(self, fg: Any, prev: Solution | None, t: float, dt: float, x0: np.ndarray,
-                   p: np.ndarray, want: bool,
+                   p: np.ndarray, seen: bool, lost: bool, rejected: bool,
                    path: NodeTargets | None = None) -> list[Candidate]:
         """Scored candidates: the shifted previous solution first, then autopilot rollouts
-        (when there is no previous solution or ``want``: :func:`want_guesses`),
+        (when there is no previous solution or :func:`want_guesses` says so for the target
+        ``seen`` / ``lost`` and the last solve ``rejected``),
         with ``pursuit_guess`` the :meth:`pursuit` of ``path`` (the predicted target) too."""
         s = self.s
         out = []
         sh = self.shifted(prev, t, dt, x0)
+        want = sh is None
         if sh is not None:
             out.append(self.score(fg, "shifted", sh.w, p, x0, dt, sh.lam_x, sh.lam_g))
-            if s.guesses == "stuck" and not want and path is not None:
-                want = not self.sees_ahead(sh.w, path, dt)   # the plan has given up
-        if sh is None or want:
+            judge = s.guesses == "stuck" and not rejected and path is not None
+            want = want_guesses(s.guesses, seen, lost, rejected,
+                                self.sees_ahead(sh.w, path, dt) if judge else True)
+        if want:
             out += self.rollouts(fg, p, x0, dt, s.bank_guesses if s.guesses != "never"
                                  else s.bank_guesses[:1])
             if s.pursuit_guess and path is not None and s.guesses != "never":
@@ -370,10 +373,14 @@ class Receding:
         return all(v <= lim.get(k, s.accept_excess_deg) + start[k] for k, v in ex.items())
 
 
-def want_guesses(mode: str, seen: bool, lost: bool, rejected: bool) -> bool:
+def want_guesses(mode: str, seen: bool, lost: bool, rejected: bool,
+                 sees_ahead: bool = True) -> bool:
     """Whether a replan scores the autopilot rollouts beside the shifted plan (``guesses``,
     :class:`~.settings.RecedingSettings`): "always"; "stuck" -- the last solve was rejected
-    (and, in :meth:`Receding.candidates`, when the shifted plan has the predicted target in
-    view at no node); "unseen" -- also whenever the target is out of view or lost; "never"."""
-    return mode == "always" or (mode != "never" and (rejected or (mode == "unseen"
-                                                                  and (lost or not seen))))
+    or the shifted plan has the predicted target in view at no node (not ``sees_ahead``);
+    "unseen" -- the last solve rejected or the target out of view or lost; "never"."""
+    if mode in ("always", "never"):
+        return mode == "always"
+    if mode == "stuck":
+        return rejected or not sees_ahead
+    return rejected or lost or not seen
