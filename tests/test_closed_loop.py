@@ -206,3 +206,20 @@ def test_a_setup_can_be_simulated_again_with_the_same_result():
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.frames.mean, b.frames.mean)
     assert a.frames.reinit_times == b.frames.reinit_times
+
+
+def test_a_planner_given_the_truth_flies_the_same_flight_whatever_filter_runs():
+    """``planner.belief: truth``: the filter runs and is recorded, but the flight is the one
+    the planner flies on the true target -- the same for every filter (filters compared on
+    the same measurements)."""
+    over = ["duration_s=12", "sensor.profile=typical", "planner.belief=truth"]
+    runs = {k: simulate(build_setup(load_scenario("sine", [*over, f"estimator.kind={k}"])))
+            for k in ("ukf", "imm")}
+    truth = simulate(build_setup(load_scenario("sine", ["duration_s=12",
+                                                        "estimator.kind=truth"])))
+    for run in runs.values():
+        np.testing.assert_array_equal(run.x, truth.x)
+        assert np.all(run.frames.cov[:, 0, 0] > 0)           # the filter's own estimates
+    assert not np.array_equal(runs["ukf"].frames.mean, runs["imm"].frames.mean)
+    on_estimate = simulate(build_setup(load_scenario("sine", [*over[:2], "estimator.kind=ukf"])))
+    assert not np.array_equal(on_estimate.x, truth.x)

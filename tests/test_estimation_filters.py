@@ -26,6 +26,7 @@ from boresight.estimation import (
 )
 from boresight.estimation.base import residual_x, state_add, state_mean
 from boresight.estimation.imm import IMM
+from boresight.estimation.sigma_points import unscented_transform
 from boresight.sensor import DetectionModel
 
 CAM = Camera(Mount(np.pi / 2), fov=np.deg2rad(60))
@@ -164,6 +165,46 @@ def test_heading_wraps_at_pi(make):
     assert abs(ests[-1].mean[2] - X[-1, 2]) < 0.5
     assert max(np.trace(e.cov) for e in ests) <= np.trace(P0) + 1.0
     assert f.n_rejected <= 1
+
+
+@pytest.mark.parametrize("sigma_deg", [60.0, 120.0, 170.0])
+def test_a_wide_heading_spread_survives_the_prediction(make, sigma_deg):
+    """A heading known only to within +-sigma keeps that spread through a short prediction,
+    up to what the unscented filters' sigma points represent (pi / sqrt(n): 90 deg for the
+    UKF, 73 deg for an IMM mode's 6 states), where it is held. Wrapping the points' residuals
+    folded the outer ones back and collapsed it instead (120 deg -> 2 deg)."""
+    cov = np.diag([25.0, 25.0, 1.0, math.radians(sigma_deg) ** 2])
+    f = make(mean=[0.0, 0.0, 6.0, 2.5], cov=cov)
+    e = f.predict(0.1)
+    sd = math.degrees(math.sqrt(e.cov[3, 3]))
+    held = {"ukf": 90.0, "imm": math.degrees(math.pi / math.sqrt(6))}
+    kind = "imm" if isinstance(f, IMM) else "ukf" if isinstance(f, UKF) else "ekf"
+    assert sd == pytest.approx(min(sigma_deg, held.get(kind, math.inf)), rel=0.02)
+    assert -math.pi < e.mean[3] <= math.pi
+
+
+def test_the_heading_spread_is_held_with_its_correlations():
+    from boresight.estimation.sigma_points import cap_heading_spread
+
+    A = np.random.default_rng(1).normal(size=(6, 6))
+    P = A @ A.T + np.diag([1, 1, 1, 30.0, 1, 1])
+    C = cap_heading_spread(P, 1.0)
+    assert C[3, 3] == pytest.approx(1.0) and np.all(np.linalg.eigvalsh(C) > 0)
+    corr = lambda M: M / np.sqrt(np.outer(np.diag(M), np.diag(M)))  # noqa: E731
+    np.testing.assert_allclose(corr(C), corr(P), atol=1e-12)
+    np.testing.assert_array_equal(np.delete(np.delete(C, 3, 0), 3, 1),
+                                  np.delete(np.delete(P, 3, 0), 3, 1))
+    assert cap_heading_spread(P, 10.0) is P
+
+
+def test_the_unscented_transform_of_points_wider_than_pi_is_the_prior():
+    pts = MerweSigmaPoints(n=4)
+    P = np.diag([4.0, 4.0, 1.0, math.radians(150.0) ** 2])
+    sig = pts.points([1.0, 2.0, 3.0, 3.0], P)
+    assert np.ptp(sig[:, 3]) > 2 * math.pi            # the outer points lie beyond +-pi
+    mean, cov = unscented_transform(sig, *pts.weights(), np.zeros((4, 4)))
+    np.testing.assert_allclose(cov, P, atol=1e-12)
+    assert mean[3] == pytest.approx(3.0)
 
 
 def test_reset(make):
@@ -395,3 +436,25 @@ def test_filters_told_the_navigation_error_stay_consistent(pose_bias, monte_carl
         assert anees.mean() > 2 * hi
     else:
         assert lo <= anees.mean() <= hi and inside >= 0.7
+
+
+def test_a_reinitialised_track_forecasts_with_its_filter(make):
+    """The estimate a re-initialisation returns (what the planner gets on that frame) keeps
+    the filter's own predictor, as every other estimate does."""
+    from boresight.estimation.track import Tracker
+
+    f = make(mean=[0.0, 0.0, 5.0, 0.0], cov=np.diag([1.0, 1.0, 0.5, 0.05]))
+    tr = Tracker(f, [300.0, -200.0, 5.0, 0.0], np.diag([1.0, 1.0, 0.5, 0.05]), "x")
+    det = DetectionModel(CAM, sigma_px=0.5)
+    rng = np.random.default_rng(3)
+    target = np.array([0.0, 0.0, 0.0, 0.0])
+    e = None
+    for k in range(1, 40):
+        t = 0.1 * k
+        d = det.detect(*orbit_pose(target, t), [target[0], target[1], 0.0], rng)
+        e = tr.step(t, d.z, d.pose)
+        if tr.reinit_times:
+            break
+    assert tr.reinit_times and e is not None and e.accepted is True
+    assert e.predictor is not None and type(e.predictor) is type(f.estimate.predictor)
+    assert np.hypot(*e.mean[:2]) < 10.0

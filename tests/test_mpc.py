@@ -352,6 +352,16 @@ def test_shifted_plan_starts_at_the_node_in_force():
         assert sh.t0 <= t + 1e-9 < sh.t0 + sh.node_dt
         for dt in (0.0, 0.3, 0.7, 1.4):
             np.testing.assert_array_equal(sh.control(t + dt, None), plan.control(t + dt, None))
+    # predicted states on their own (short near nodes) times: the setpoints stay the plan's
+    rng = np.random.default_rng(0)
+    ts = np.r_[0.0, np.cumsum([0.3, 0.3, 0.3, 0.3, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])]
+    X = rng.normal(size=(11, 12))
+    fine = Plan(t0=0.0, horizon_s=7.2, node_dt=0.3, controls=U, predicted_states=X,
+                predicted_t=ts, stats=SolverStats(time_s=0.0))
+    for t in (0.7, 1.5, 2.0):
+        sh = shift_plan(fine, t)
+        for dt in (0.0, 0.4, 1.7, 3.3):
+            assert sh.setpoint(t + dt, None) == fine.setpoint(t + dt, None)
 
 
 def test_envelope_rows_are_where_the_documentation_says():

@@ -166,6 +166,10 @@ class PlannerSpec(Spec):
         "estimate", description="The steady wind the planner's air-relative model flies in: "
         "the on-board estimate (ground minus air velocity, filtered), the true steady wind, "
         "or none (wind-blind).")
+    belief: Literal["estimate", "truth"] = Field(
+        "estimate", description="What the planner is given of the target: the filter's "
+        "estimate, or the true state while the filter still runs and is scored -- its errors "
+        "then come from a flight that does not depend on it, the same for every filter.")
 
 
 def build_horizon(spec: HorizonSpec, replan_period_s: float) -> HorizonPolicy:

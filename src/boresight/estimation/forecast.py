@@ -26,6 +26,7 @@ settings differ), drawn from the moment-matched Gaussian at each ``t_k``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -33,7 +34,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, make_pd
-from boresight.estimation.sigma_points import MerweSigmaPoints, unscented_transform
+from boresight.estimation.sigma_points import (
+    MerweSigmaPoints,
+    cap_heading_spread,
+    unscented_transform,
+)
 
 if TYPE_CHECKING:
     from boresight.estimation.base import Estimate
@@ -94,11 +99,14 @@ def gaussian_forecast(times: FloatArray, means: list[FloatArray], covs: list[Flo
 
 @dataclass(frozen=True)
 class UnscentedForecaster:
-    """The EKF's and UKF's predictor: the unscented transform of ``process`` (module doc)."""
+    """The EKF's and UKF's predictor: the unscented transform of ``process`` (module doc),
+    the heading's spread held at ``heading_sd_max`` [rad] as the filter holds it
+    (:func:`~boresight.estimation.sigma_points.cap_heading_spread`; the EKF: never)."""
 
     manoeuvres = False
     process: Any
     points: MerweSigmaPoints = field(default_factory=MerweSigmaPoints)
+    heading_sd_max: float = math.inf
 
     def forecast(self, estimate: Estimate, times: ArrayLike) -> Forecast:
         ts = forecast_times(estimate, times)
@@ -111,7 +119,7 @@ class UnscentedForecaster:
                 sig = self.points.points(mean, cov)
                 sig_f = np.asarray(self.process.f(sig.T, dt), dtype=float).T
                 mean, cov = unscented_transform(sig_f, Wm, Wc, self.process.Q(mean, dt))
-                cov = make_pd(cov, floor=1e-12)
+                cov = make_pd(cap_heading_spread(cov, self.heading_sd_max), floor=1e-12)
                 t = tk
             means.append(mean)
             covs.append(cov)

@@ -58,7 +58,11 @@ from boresight.estimation.modes import (
     ManoeuvreMode,
     StoppedMode,
 )
-from boresight.estimation.sigma_points import MerweSigmaPoints, unscented_transform
+from boresight.estimation.sigma_points import (
+    MerweSigmaPoints,
+    cap_heading_spread,
+    unscented_transform,
+)
 from boresight.estimation.ukf import UKF
 
 __all__ = ["IMM", "ModeChain", "MixtureForecaster", "moment_match", "default_modes"]
@@ -142,7 +146,8 @@ DEFAULT_CHAIN = ModeChain((20.0, 5.0, 10.0), ((0.0, 0.95, 0.05), (0.7, 0.0, 0.3)
 @dataclass(frozen=True)
 class MixtureForecaster:
     """The IMM's predictor at one instant: its modes' models, the chain and the modes'
-    probabilities, means and covariances of ``(pn, pe, v, psi, kappa, a)`` then (module doc)."""
+    probabilities, means and covariances of ``(pn, pe, v, psi, kappa, a)`` then (module doc);
+    each mode's heading spread held at ``heading_sd_max`` [rad] as its filter holds it."""
 
     manoeuvres = True
     modes: tuple[Any, ...]
@@ -151,6 +156,7 @@ class MixtureForecaster:
     means: FloatArray
     covs: FloatArray
     points: MerweSigmaPoints = field(default_factory=MerweSigmaPoints)
+    heading_sd_max: float = math.inf
 
     def forecast(self, estimate: Estimate, times: ArrayLike) -> Forecast:
         ts = forecast_times(estimate, times)
@@ -166,7 +172,7 @@ class MixtureForecaster:
                 for j, mode in enumerate(self.modes):
                     sig = np.asarray(mode.f(pts.points(x0[j], P0[j]).T, dt), dtype=float).T
                     x[j], P[j] = unscented_transform(sig, Wm, Wc, mode.Q(x0[j], dt))
-                    P[j] = make_pd(P[j], floor=1e-12)
+                    P[j] = make_pd(cap_heading_spread(P[j], self.heading_sd_max), floor=1e-12)
                 t = tk
             m, C = moment_match(mu, x[:, :STATE_DIM], P[:, :STATE_DIM, :STATE_DIM])
             means.append(m)
@@ -259,7 +265,8 @@ class IMM:
         x, P = self._stack()
         mean, cov = moment_match(self.mu, x[:, :STATE_DIM], P[:, :STATE_DIM, :STATE_DIM])
         pred = MixtureForecaster(self.modes, self.chain, self.mu.copy(), x[:, :MODE_DIM].copy(),
-                                 P[:, :MODE_DIM, :MODE_DIM].copy(), self.points)
+                                 P[:, :MODE_DIM, :MODE_DIM].copy(), self.points,
+                                 getattr(self.filters[0], "heading_sd_max", math.inf))
         return Estimate(t, mean, make_pd(cov), nis, accepted, t_measured, pred)
 
     def predict(self, dt: float) -> Estimate:

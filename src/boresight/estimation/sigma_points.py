@@ -3,15 +3,17 @@ shared by the UKF, the IMM's mode filters and the forecast (Sun & Pack §VI)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from boresight.estimation.base import STATE_DIM, FloatArray, make_pd, residual_x, state_mean
+from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, make_pd
+from boresight.target.model import wrap_angle
 
-__all__ = ["MerweSigmaPoints", "unscented_transform"]
+__all__ = ["MerweSigmaPoints", "unscented_transform", "cap_heading_spread"]
 
 
 @dataclass(frozen=True)
@@ -78,7 +80,33 @@ def _potrf(A: FloatArray) -> tuple[FloatArray, int]:
 
 def unscented_transform(sigmas: FloatArray, Wm: FloatArray, Wc: FloatArray,
                         noise: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Weighted state mean (circular for psi) and covariance of state sigma points."""
-    mean = state_mean(sigmas, Wm)
-    r = residual_x(sigmas, mean)
+    """Weighted state mean and covariance of state sigma points propagated from
+    :meth:`MerweSigmaPoints.points`; the mean's heading wrapped to ``(-pi, pi]``.
+
+    The points' headings must be continuous: drawn as ``x +- U_k`` (never wrapped) and moved
+    by a process model that does not wrap them either. Mean and spread are then those of the
+    real line. Wrapping each point's heading residual instead folds points more than ``pi``
+    from the mean back onto it, and a heading spread wider than ``pi / sqrt(n + lambda)``
+    (52 deg for an IMM mode's 6 states with 6 pose biases) collapses to a few degrees.
+    """
+    mean = Wm @ sigmas
+    r = sigmas - mean
+    mean[..., HEADING] = wrap_angle(mean[..., HEADING])
     return mean, (r.T * Wc) @ r + noise
+
+
+def cap_heading_spread(cov: FloatArray, sd_max: float) -> FloatArray:
+    """``cov`` with the heading's standard deviation at most ``sd_max`` [rad]: its row and
+    column scaled, so the correlations are kept and the matrix stays positive definite.
+
+    A filter's sigma points lie ``sqrt(n + lambda)`` standard deviations out; past
+    ``sd_max = pi / sqrt(n + lambda)`` the outer points pass the opposite heading, and a
+    Gaussian in (speed, heading) no longer describes the velocity it stands for -- e.g. a
+    stopped target, whose heading the pixels cannot see, with speed sigma points either side
+    of zero. The filters hold their state's heading spread there (their forecasts do not)."""
+    sd = math.sqrt(max(float(cov[HEADING, HEADING]), 0.0))
+    if sd <= sd_max:
+        return cov
+    d = np.ones(len(cov))
+    d[HEADING] = sd_max / sd
+    return cov * d[:, None] * d[None, :]

@@ -7,7 +7,7 @@ It sees only what the aircraft sees: the reported pixel (or nothing) and the rep
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -105,4 +105,4 @@ class Tracker:
         self._rejected.clear()
         self.reinit_times.append(t)
         est = self.filter.reset(np.array([p1[0], p1[1], speed, heading]), cov, t, t_measured=t)
-        return Estimate(est.t, est.mean, est.cov, math.nan, True, t)
+        return replace(est, nis=math.nan, accepted=True, t_measured=t)   # keeps its predictor

@@ -11,6 +11,7 @@ with a given process model).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,11 +22,14 @@ from boresight.estimation.base import (
     KalmanEstimator,
     Pose,
     _Innovation,
-    residual_x,
 )
 from boresight.estimation.forecast import Forecast, UnscentedForecaster, sigma_point_forecast
 from boresight.estimation.models import PixelMeasurementModel, ProcessModel
-from boresight.estimation.sigma_points import MerweSigmaPoints, unscented_transform
+from boresight.estimation.sigma_points import (
+    MerweSigmaPoints,
+    cap_heading_spread,
+    unscented_transform,
+)
 
 __all__ = ["MerweSigmaPoints", "UKF", "SigmaPointForecast", "sigma_point_forecast"]
 
@@ -70,13 +74,22 @@ class UKF(KalmanEstimator):
     @property
     def predictor(self) -> UnscentedForecaster:
         """The unscented transform of this filter's process model, with its sigma points."""
-        return UnscentedForecaster(self.process, self.points)
+        return UnscentedForecaster(self.process, self.points, self.heading_sd_max)
+
+    @property
+    def heading_sd_max(self) -> float:
+        """The widest heading spread [rad] the state's sigma points represent, ``pi /
+        sqrt(n + lambda)`` over the full state: the filter holds it there
+        (:func:`~boresight.estimation.sigma_points.cap_heading_spread`)."""
+        pts = dataclasses.replace(self.points, n=self.n)   # the full state's (set up before)
+        return math.pi / math.sqrt(pts.n + pts.lam)
 
     def _predict(self, mean: FloatArray, cov: FloatArray, dt: float
                  ) -> tuple[FloatArray, FloatArray]:
         sig = self.points_full.points(mean, cov)
         sig_f = self.f_full(sig.T, dt).T
-        return unscented_transform(sig_f, self.Wm, self.Wc, self.Q_full(mean, dt))
+        m, P = unscented_transform(sig_f, self.Wm, self.Wc, self.Q_full(mean, dt))
+        return m, cap_heading_spread(P, self.heading_sd_max)
 
     def _innovation(self, mean: FloatArray, cov: FloatArray, pose: Pose) -> _Innovation | None:
         m = self.measurement
@@ -86,7 +99,7 @@ class UKF(KalmanEstimator):
             return None
         z_pred = self.Wm @ sig_h
         dz = sig_h - z_pred
-        dx = residual_x(sig, mean)
+        dx = sig - mean     # the points' own offsets +-U_k (module doc of sigma_points)
         R = m.R(mean[:STATE_DIM], m.corrected(pose, mean, self.nk, self.bias))
         S = (dz.T * self.Wc) @ dz + R
         Pxz = (dx.T * self.Wc) @ dz

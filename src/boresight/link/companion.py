@@ -79,6 +79,9 @@ class Companion:
         if setup.tracker is None or setup.sensor is None:
             raise ValueError("the link carries camera detections, not the target's true "
                              "state: the scenario needs estimator.kind ekf or ukf")
+        if setup.planner_belief != "estimate":
+            raise ValueError("planner.belief: truth needs the simulation's true target; over "
+                             "the link the planner flies on the filter's estimate")
         self.sc, self.setup, self.conn, self.mav, self.opts, self.say = (
             sc, setup, conn, conn.mav, opts, say)
         setup.reset()

@@ -99,17 +99,22 @@ class Planner(Protocol):
 
 def shift_plan(plan: Plan, t: float) -> Plan | None:
     """``plan`` from the node in force at ``t`` on (``floor((t - t0) / node_dt)``), or None
-    for a plan without node controls."""
+    for a plan without node controls; its setpoints (:meth:`Plan.setpoint`) are the
+    original's at every time."""
     if plan.controls is None or plan.node_dt <= 0.0:
         return None
     k0 = max(0, int(math.floor((t - plan.t0) / plan.node_dt + 1e-9)))
     rest = plan.controls[k0:]
     if len(rest) == 0:
         return None
-    states = plan.predicted_states[k0:] if plan.predicted_states is not None else None
+    states, ts = plan.predicted_states, plan.predicted_t
+    if states is not None and ts is None:   # on the node grid: from the node in force on
+        states = states[k0:]
+    # (with their own times, e.g. short near nodes, the setpoints look the states up by time)
     return Plan(t0=plan.t0 + k0 * plan.node_dt, horizon_s=len(rest) * plan.node_dt,
                 node_dt=plan.node_dt, controls=rest.copy(), feedback=plan.feedback,
-                predicted_states=states, stats=plan.stats, info=dict(plan.info))
+                predicted_states=states, stats=plan.stats, info=dict(plan.info),
+                setpoint_law=plan.setpoint_law, predicted_t=ts)
 
 
 def resample_uniform(U: np.ndarray, dt: float, lens: np.ndarray) -> np.ndarray:

@@ -50,5 +50,6 @@ def build_setup(sc: Scenario, on_build: Callable[[str], None] | None = None) -> 
                  sensor_rng=sensing_rng, description=sc.description, plant=plant,
                  inner_loop=inner_loop, wind=wind,
                  wind_estimator=WindEstimator() if wind is not None else None,
-                 planner_wind=sc.planner.wind, wind_rng=wind_rng,
+                 planner_wind=sc.planner.wind, planner_belief=sc.planner.belief,
+                 wind_rng=wind_rng,
                  wind_info=sc.wind.model_dump(mode="json") if wind is not None else {})

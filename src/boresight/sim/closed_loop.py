@@ -48,7 +48,8 @@ class Setup:
     """Everything one closed-loop run needs, as built objects (see ``sim.build``).
 
     ``sensor`` takes camera frames (None: no frames at all); ``tracker`` turns them into the
-    estimate the planner is given (None: the planner is given the true target state).
+    estimate the planner is given (None, or ``planner_belief`` ``"truth"``: the planner is
+    given the true target state; a tracker still runs and is recorded).
     ``plant`` is what flies (None: the paper's rigid body, driven by the plan's forces); an
     airframe with surfaces needs the ``inner_loop`` that flies the plan's setpoints. ``wind``
     blows (None: still air); ``planner_wind`` is the wind the planner's air-relative model is
@@ -77,6 +78,7 @@ class Setup:
     wind: object | None = None          # plant.wind.Wind
     wind_estimator: WindEstimator | None = None
     planner_wind: str = "estimate"
+    planner_belief: str = "estimate"
     wind_rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     wind_info: dict = field(default_factory=dict)
 
@@ -175,7 +177,8 @@ def simulate(setup: Setup, progress: Callable[[float], None] | None = None) -> R
                                DETECTION_KINDS.index(det.kind), -1, math.nan, det.z))
         if k % every_replan == 0:
             w_plan = _planner_wind(setup, wind, setup.wind_estimator)
-            plan = replan(setup, tk, x[k], estimate, truth, w_plan,
+            belief = estimate if setup.planner_belief == "estimate" else None
+            plan = replan(setup, tk, x[k], belief, truth, w_plan,
                           measured_air_velocity(setup, x_air))
             replans.append(plan_record(plan, tk))
             predicted.append((tk, _predicted_path(plan)))

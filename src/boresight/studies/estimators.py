@@ -194,18 +194,23 @@ def _error_columns(rs: list[FilterRun]) -> dict[str, Any]:
     cov = np.concatenate([r.cov for r in rs])
     err = estimation_errors(truth, mean, cov)
     n = min(r.t.size for r in rs)
-    per_time = np.nanmean(np.stack([nees(r.truth[:n], r.mean[:n], r.cov[:n]) for r in rs]),
-                          axis=0)
+    steps = np.stack([nees(r.truth[:n], r.mean[:n], r.cov[:n]) for r in rs])
+    per_time = np.nanmean(steps, axis=0)
     lo, hi = average_nees_bounds(len(rs))
+    # each step against the bounds of the runs that have a NEES there (all, after the first fix)
+    counts = np.isfinite(steps).sum(axis=0)
+    bounds = {k: average_nees_bounds(int(k)) for k in np.unique(counts[counts > 0])}
+    lo_t = np.array([bounds[k][0] if k > 0 else np.nan for k in counts])
+    hi_t = np.array([bounds[k][1] if k > 0 else np.nan for k in counts])
     row: dict[str, Any] = {}
     for key, a, s in TABLE_COLUMNS:
         row[a], row[s] = err[key]["mean"], err[key]["std"]
     row.update({
         "nees_mean": err["nees_mean"],
         "nees_bounds_95": [lo, hi],
-        "nees_time_fraction_in_bounds": float(np.mean((per_time >= lo) & (per_time <= hi))),
-        "nees_time_fraction_below": float(np.mean(per_time < lo)),
-        "nees_time_fraction_above": float(np.mean(per_time > hi)),
+        "nees_time_fraction_in_bounds": float(np.mean((per_time >= lo_t) & (per_time <= hi_t))),
+        "nees_time_fraction_below": float(np.mean(per_time < lo_t)),
+        "nees_time_fraction_above": float(np.mean(per_time > hi_t)),
         "rejected_fraction_mean": float(np.mean([r.rejected_fraction for r in rs])),
         "reinitialisations_mean": float(np.mean([r.reinitialisations for r in rs])),
         "position_error_m_mean": float(np.mean(np.hypot(*(mean[:, :2] - truth[:, :2]).T))),
