@@ -103,7 +103,7 @@ def cap_heading_spread(cov: FloatArray, sd_max: float) -> FloatArray:
     ``sd_max = pi / sqrt(n + lambda)`` the outer points pass the opposite heading, and a
     Gaussian in (speed, heading) no longer describes the velocity it stands for -- e.g. a
     stopped target, whose heading the pixels cannot see, with speed sigma points either side
-    of zero. The filters hold their state's heading spread there (their forecasts do not)."""
+    of zero. The filters and their forecasts hold the heading's spread there."""
     sd = math.sqrt(max(float(cov[HEADING, HEADING]), 0.0))
     if sd <= sd_max:
         return cov
