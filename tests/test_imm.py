@@ -181,3 +181,10 @@ def test_the_modes():
         np.array([np.eye(4), np.eye(4)])
     mean, cov = moment_match(w, m, P)
     assert abs(abs(mean[3]) - math.pi) < 1e-12 and cov[3, 3] == pytest.approx(1.0 + 0.01)
+
+
+def test_mode_filters_other_than_the_ukf_are_refused_without_jacobians():
+    with pytest.raises(ValueError, match="needs modes with Jacobians F; cv, manoeuvre, stop"):
+        IMM(MEAS, mode_filter="ekf")
+    with pytest.raises(ValueError, match="'ukf' or 'ekf'"):
+        IMM(MEAS, mode_filter="pf")

@@ -205,7 +205,8 @@ class IMM:
     modes : sequence of mode process models, default straight, turning, stopped
     chain : ModeChain, default :data:`DEFAULT_CHAIN`
     mode_filter : {"ukf", "ekf"}, default "ukf"
-        The filter each mode runs (the EKF needs modes with Jacobians ``F``).
+        The filter each mode runs (the EKF needs modes with Jacobians ``F``; the default modes
+        have none, and are refused with it).
     points : MerweSigmaPoints, optional
         Sigma-point settings of the UKF modes and of the forecast.
     gate_probability, mean, cov, t :
@@ -223,6 +224,10 @@ class IMM:
             raise ValueError("the chain needs one sojourn time per mode")
         if mode_filter not in ("ukf", "ekf"):
             raise ValueError(f"mode_filter must be 'ukf' or 'ekf', got {mode_filter!r}")
+        if mode_filter == "ekf" and not all(hasattr(m, "F") for m in self.modes):
+            raise ValueError("mode_filter 'ekf' needs modes with Jacobians F; "
+                             + ", ".join(m.name for m in self.modes if not hasattr(m, "F"))
+                             + " have none (the default modes run as UKFs)")
         self.chain = chain
         self.points = points or MerweSigmaPoints()
         self.measurement = measurement
