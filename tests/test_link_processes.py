@@ -195,6 +195,8 @@ def test_link_commands_refuse_bad_input_in_one_line(tmp_path):
     assert r.returncode == 2 and "--link-down" in one_error_line(r)
     r = cli("fly", "side-orbit", "--set", "estimator.kind=truth", "--out", tmp_path / "f")
     assert r.returncode == 2 and "estimator.kind truth" in one_error_line(r)
+    r = cli("fly", "side-orbit", "--set", "planner.belief=truth", "--out", tmp_path / "f")
+    assert r.returncode == 2 and "planner.belief truth" in one_error_line(r)
     t0 = time.time()
     r = cli("fly", *SCENARIO, "--mavlink", f"udpout:127.0.0.1:{_port()}", "--out",
             tmp_path / "f", "--connect-timeout", "0.5")

@@ -60,6 +60,9 @@ def _load(scenario: str | None, set_: list[str] | None):
     if sc.estimator.kind == "truth":
         _fail(f"scenario '{sc.name}': estimator.kind truth cannot be flown over a link (it "
               "carries the camera's detections, not the target's true state); use ekf or ukf")
+    if sc.planner.belief != "estimate":
+        _fail(f"scenario '{sc.name}': planner.belief truth cannot be flown over a link (the "
+              "planner flies on the filter's estimate there); use planner.belief estimate")
     return sc
 
 
