@@ -11,6 +11,7 @@ with a given process model).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -76,7 +77,7 @@ class UKF(KalmanEstimator):
         """The unscented transform of this filter's process model, with its sigma points."""
         return UnscentedForecaster(self.process, self.points, self.heading_sd_max)
 
-    @property
+    @functools.cached_property
     def heading_sd_max(self) -> float:
         """The widest heading spread [rad] the state's sigma points represent, ``pi /
         sqrt(n + lambda)`` over the full state: the filter holds it there

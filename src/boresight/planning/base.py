@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -107,14 +108,14 @@ def shift_plan(plan: Plan, t: float) -> Plan | None:
     rest = plan.controls[k0:]
     if len(rest) == 0:
         return None
-    states, ts = plan.predicted_states, plan.predicted_t
-    if states is not None and ts is None:   # on the node grid: from the node in force on
+    # states on the node grid start at the node in force; with their own times (short near
+    # nodes) they stay whole, the setpoints looking them up by time
+    states = plan.predicted_states
+    if states is not None and plan.predicted_t is None:
         states = states[k0:]
-    # (with their own times, e.g. short near nodes, the setpoints look the states up by time)
-    return Plan(t0=plan.t0 + k0 * plan.node_dt, horizon_s=len(rest) * plan.node_dt,
-                node_dt=plan.node_dt, controls=rest.copy(), feedback=plan.feedback,
-                predicted_states=states, stats=plan.stats, info=dict(plan.info),
-                setpoint_law=plan.setpoint_law, predicted_t=ts)
+    return dataclasses.replace(plan, t0=plan.t0 + k0 * plan.node_dt,
+                               horizon_s=len(rest) * plan.node_dt, controls=rest.copy(),
+                               predicted_states=states, info=dict(plan.info))
 
 
 def resample_uniform(U: np.ndarray, dt: float, lens: np.ndarray) -> np.ndarray:
@@ -129,8 +130,5 @@ def with_stats(plan: Plan, stats: SolverStats, info: dict[str, float],
                horizon_s: float | None = None) -> Plan:
     """``plan`` with other solver statistics and info (and the horizon of the replan that
     chose it: eq. 27 runs whatever is flown)."""
-    return Plan(t0=plan.t0, horizon_s=plan.horizon_s if horizon_s is None else horizon_s,
-                node_dt=plan.node_dt,
-                controls=plan.controls, feedback=plan.feedback,
-                predicted_states=plan.predicted_states, stats=stats, info=info,
-                setpoint_law=plan.setpoint_law, predicted_t=plan.predicted_t)
+    return dataclasses.replace(plan, stats=stats, info=info,
+                               horizon_s=plan.horizon_s if horizon_s is None else horizon_s)
