@@ -182,6 +182,63 @@ def test_fallback_on_exception_uses_shifted_plan_then_baseline(parts, monkeypatc
     assert np.all(np.isfinite(late.control(9.0, first.predicted_states[1])))
 
 
+def test_after_the_fallback_planner_flew_the_next_replan_starts_from_what_flew(parts,
+                                                                             monkeypatch):
+    """Once the fallback guidance has flown, the old plan is neither shifted nor replayed, the
+    next replan's last control is the guidance's, and its multistart shares the replan's
+    deadline (not the start-up one)."""
+    import boresight.planning.mpc.planner as planner_module
+
+    planner = _planner(parts, settings(max_solve_time_s=None, first_deadline_s=1e4))
+    x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
+    tg = Straight(0.0, 0.0, 4.0, 0.0)
+    first = planner.plan(0.0, x0, tg.state(0.0))
+    assert not first.stats.fallback
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("injected")
+
+    with monkeypatch.context() as m:   # a failure with the old plan unsafe: the guidance flies
+        m.setattr(planner.receding, "candidates", boom)
+        m.setattr(planner.receding, "safe_open_loop", lambda *a, **k: False)
+        x1 = first.predicted_states[1]
+        guided = planner.plan(1.0, x1, tg.state(1.0))
+    assert guided.stats.fallback and guided.stats.status.startswith("fallback baseline")
+    with monkeypatch.context() as m:   # failing again: the pre-guidance plan is not replayed
+        m.setattr(planner.receding, "candidates", boom)
+        again = planner.plan(2.0, x1, tg.state(2.0))
+    assert again.stats.status.startswith("fallback baseline"), again.stats.status
+    deadlines = []
+    solve = planner_module.solve
+
+    def spy(*args, **kwargs):
+        deadlines.append(kwargs["deadline"] - planner._t_start)
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(planner_module, "solve", spy)
+    back = planner.plan(3.0, x1, tg.state(3.0))
+    np.testing.assert_allclose(planner._u_last, again.control(3.0 - 1e-6, x1))
+    assert not np.allclose(planner._u_last, first.control(3.0 - 1e-6, x1))
+    assert len(deadlines) >= 2                        # the multistart, from every guess
+    assert max(deadlines) == pytest.approx(planner.budget_s)
+    assert planner.budget_s == pytest.approx(0.8)     # 0.8 of the 1-s replan period
+    assert not back.stats.status.startswith("fallback")
+
+
+@pytest.mark.parametrize("period", [0.5, 1.0, 2.0])
+def test_the_envelope_check_covers_the_open_loop_time_and_one_replan_period(parts, period):
+    params, env, cam = parts
+    planner = MPCPlanner(params, env, cam, FAST, FixedHorizon(10.0), replan_period=period)
+    rc = planner.receding
+    dt = 10.0 / planner.tr.N
+    t_s, lens = planner.tr.node_times()
+    ends = dt * (t_s + lens)
+    n = rc.n_check(dt)
+    reach = rc.s.max_open_loop_s + period
+    assert ends[n - 1] >= reach - 1e-9 or n == planner.tr.N
+    assert n == 1 or ends[n - 2] < reach + dt      # not more than one node past it
+
+
 def test_parameters_not_constants(parts):
     # one built planner serves another camera mount / fov / range / envelope: only the
     # parameter vector and the bounds change (nothing is rebuilt)

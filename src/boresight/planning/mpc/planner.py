@@ -82,7 +82,8 @@ class MPCPlanner:
         self.tr = Transcription(params, envelope, self.s, on_build)
         self.solvers = [Solvers(v, self.s.solver, self.tr, self.s.receding.accept_defect)
                         for v in self.tr.variants]
-        self.receding = Receding(self.tr, params, envelope, self.s.receding, camera)
+        self.receding = Receding(self.tr, params, envelope, self.s.receding, camera,
+                                 replan_period)
         self.build_time_s = time.perf_counter() - t0
         sv = self.s.solver
         #: wall-clock budget of one replan: a fraction of the replan period (or a set cap)
@@ -102,7 +103,8 @@ class MPCPlanner:
 
     def reset(self) -> None:
         self._prev: Solution | None = None      # last iterate: the next warm start
-        self._prev_plan: Plan | None = None
+        self._prev_plan: Plan | None = None     # the last plan of this planner's own
+        self._flown: Plan | None = None         # what flies now (the fallback planner's too)
         self._u_last = np.zeros(6)
         self._t_solved = -math.inf
         self._rejected = False
@@ -118,8 +120,8 @@ class MPCPlanner:
         lost = is_lost(t, estimate, self.s.recapture)
         T = float(self.horizon_policy.update(t, np.array([target.north, target.east]), seen))
         dt = T / self.tr.N
-        if self._prev_plan is not None:
-            self._u_last = np.asarray(self._prev_plan.control(t - 1e-6, x0), dtype=float)
+        if self._flown is not None:   # the control the aircraft flies now
+            self._u_last = np.asarray(self._flown.control(t - 1e-6, x0), dtype=float)
         self._iters, self._status = 0, "no solve"
         try:
             flown, info = self._replan(t, dt, x0, target, estimate, seen, lost)
@@ -149,7 +151,8 @@ class MPCPlanner:
             plan.controls = resample_uniform(U, dt, lens)
             plan.node_dt = dt * float(np.min(lens))
             plan.predicted_t = t + dt * np.r_[0.0, t_s + lens]
-        self._prev_plan, self._t_solved = plan, t
+        self._prev_plan = self._flown = plan
+        self._t_solved = t
         return plan
 
     def _replan(self, t: float, dt: float, x0: np.ndarray, target: TargetState,
@@ -181,7 +184,10 @@ class MPCPlanner:
         best = start = min(cands, key=lambda c: c.score)
         if cands[0].name == "shifted" and cands[0].score <= best.score + s.receding.switch_margin:
             start = cands[0]
-        budget = s.solver.first_deadline_s if self._prev is None else self.budget_s
+        # the start-up multistart has its own deadline; after the fallback planner flew, the
+        # multistart again (``first_multistart``) shares the replan's
+        first = not math.isfinite(self._t_solved)
+        budget = s.solver.first_deadline_s if first else self.budget_s
         deadline, watch = self._t_start + budget, var.watch
         if self._prev is None and s.solver.first_multistart:
             rs = [solve(var.first, tr, c.w, p_cold, bounds=bw, watch=watch, deadline=deadline)
@@ -227,13 +233,16 @@ class MPCPlanner:
         if (sh is not None and sh.horizon_s >= rs.min_shift_horizon_s
                 and t - self._t_solved <= rs.max_open_loop_s
                 and (sh.feedback is not None or self.receding.safe_open_loop(x0, t, sh))):
-            self._prev_plan = with_stats(sh, _stamp(stats, t_start, f"shifted ({status})"),
-                                         {"fallback": 1.0}, horizon_s)
-            return self._prev_plan
-        self._prev = None
+            self._prev_plan = self._flown = with_stats(
+                sh, _stamp(stats, t_start, f"shifted ({status})"), {"fallback": 1.0}, horizon_s)
+            return self._flown
+        # the fallback planner flies: the old plan is no longer one to shift or replay
+        self._prev, self._prev_plan = None, None
         fb = self.fallback.plan(t, x0, target, wind=self._wind)
-        return with_stats(fb, _stamp(stats, t_start, f"fallback {self.fallback.name} "
-                                                     f"({status})"), {"fallback": 2.0}, horizon_s)
+        self._flown = with_stats(fb, _stamp(stats, t_start, f"fallback {self.fallback.name} "
+                                                            f"({status})"), {"fallback": 2.0},
+                                 horizon_s)
+        return self._flown
 
 
 def _stamp(stats: SolverStats, t_start: float, status: str) -> SolverStats:

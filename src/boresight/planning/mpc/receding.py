@@ -57,8 +57,10 @@ class Receding:
     """Candidates and checks on one :class:`Transcription`."""
 
     def __init__(self, tr: Transcription, params: AircraftParams, envelope: Envelope,
-                 settings: RecedingSettings, camera: Any = None) -> None:
+                 settings: RecedingSettings, camera: Any = None,
+                 replan_period: float = 1.0) -> None:
         self.tr, self.params, self.env, self.s = tr, params, envelope, settings
+        self.replan_period = replan_period   # [s] between replans (what :meth:`n_check` covers)
         self.autopilot = Autopilot(params, envelope)
         self.wind = np.zeros(3)   # steady wind of this replan (the air-relative model's)
         self.bounds: Bounds | None = None   # this replan's NLP bounds (None: the transcription's)
@@ -227,10 +229,12 @@ class Receding:
         return bad == 0.0, total
 
     def n_check(self, dt: float) -> int:
-        """Nodes that cover what may be flown open loop (``max_open_loop_s`` + one replan)."""
+        """Nodes that cover what may be flown open loop (``max_open_loop_s`` + one replan
+        period)."""
         t_s, lens = self.tr.node_times()
         ends = dt * (t_s + lens)
-        return int(min(self.tr.N, np.searchsorted(ends, self.s.max_open_loop_s + 1.0) + 1))
+        reach = self.s.max_open_loop_s + self.replan_period
+        return int(min(self.tr.N, np.searchsorted(ends, reach) + 1))
 
     def score(self, fg: Any, name: str, w: np.ndarray, p: np.ndarray, x0: np.ndarray,
               dt: float, lam_x: np.ndarray | None = None, lam_g: np.ndarray | None = None,
