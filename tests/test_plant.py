@@ -126,6 +126,31 @@ def test_inner_loop_tracks_a_roll_step():
     assert abs(pitch[-1] - math.degrees(t0.alpha)) < 2.5 and abs(speed[-1] - 24.0) < 0.5
 
 
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_plan_banking_past_the_held_limit_is_not_followed_past_it(side):
+    """A plan rolling at 20 deg/s through the inner loop's held roll limit (its setpoints and
+    their rate), either way: the aircraft stops at the limit instead of rolling on at the
+    plan's rate (it overshot by ~4 deg when the plan's rate was fed forward past the limit)."""
+    plant = AerodynamicPlant(P)
+    t0, _ = _loop(plant)
+    _, loop = _loop(plant)
+    loop = InnerLoop(loop.response, alpha_max=math.radians(15.0), roll_max=math.radians(40.0),
+                     roll_rate_max=math.radians(60.0))
+    x = t0.state()
+    plant.reset(t0.delta)
+    rate = math.radians(20.0)
+    roll = []
+    for k in range(250):
+        phi_plan = min(rate * 0.02 * k, math.radians(44.0))
+        p_plan = rate if phi_plan < math.radians(44.0) else 0.0
+        sp = Setpoint(roll=side * phi_plan, pitch=t0.alpha, airspeed=24.0,
+                      rates=(side * p_plan, 0.0, 0.0))
+        x = plant.step(x, loop.command(sp, x, 0.02), np.zeros(3), 0.02)
+        roll.append(side * math.degrees(x[6]))
+    assert max(roll) < 40.0 + 1.0
+    assert abs(roll[-1] - 40.0) < 1.0
+
+
 def test_inner_loop_protects_the_angle_of_attack():
     plant = AerodynamicPlant(P)
     t0, loop = _loop(plant)
