@@ -151,6 +151,40 @@ def test_a_plan_banking_past_the_held_limit_is_not_followed_past_it(side):
     assert abs(roll[-1] - 40.0) < 1.0
 
 
+def test_a_roll_rate_past_the_held_limit_is_braked():
+    """A 60-deg roll reversal asked at once: held to 60 deg/s, the Aerosonde peaks at ~74 and
+    rolls on at ~65 (its rate per aileron is larger than the linear response the gains come
+    from); without the limit, at ~100 deg/s; a small step, far from the limit, flies the same
+    bit for bit."""
+    plant = AerodynamicPlant(P)
+    t0, loop = _loop(plant)
+    peaks = {}
+    for p_max in (math.inf, math.radians(60.0)):
+        il = InnerLoop(loop.response, alpha_max=math.radians(15.0), roll_max=math.radians(50.0),
+                       roll_rate_max=math.radians(400.0), p_max=p_max)
+        x = t0.state()
+        x[6] = math.radians(-30.0)
+        plant.reset(t0.delta)
+        rates = []
+        for _ in range(150):
+            sp = Setpoint(roll=math.radians(30.0), pitch=t0.alpha, airspeed=24.0)
+            x = plant.step(x, il.command(sp, x, 0.02), np.zeros(3), 0.02)
+            rates.append(math.degrees(x[9]))
+        peaks[p_max] = max(rates)
+        assert abs(math.degrees(x[6]) - 30.0) < 1.5
+    assert peaks[math.inf] > 95.0 and peaks[math.radians(60.0)] < 78.0
+    small = []
+    for p_max in (math.inf, math.radians(60.0)):
+        il = InnerLoop(loop.response, alpha_max=math.radians(15.0), p_max=p_max)
+        x = t0.state()
+        plant.reset(t0.delta)
+        for _ in range(100):
+            x = plant.step(x, il.command(Setpoint(roll=math.radians(5.0), pitch=t0.alpha,
+                                                  airspeed=24.0), x, 0.02), np.zeros(3), 0.02)
+        small.append(x.copy())
+    np.testing.assert_array_equal(small[0], small[1])
+
+
 def test_inner_loop_protects_the_angle_of_attack():
     plant = AerodynamicPlant(P)
     t0, loop = _loop(plant)

@@ -117,6 +117,7 @@ def _inner_loop(response: AirframeResponse, params: AircraftParams, envelope: En
     weight = params.mass * params.gravity
     return InnerLoop(response, gravity=params.gravity, gains=gains,
                      roll_rate_max=0.5 * envelope.p_max, roll_max=0.92 * envelope.roll_max,
+                     p_max=0.92 * envelope.p_max,
                      pitch_max=0.92 * envelope.pitch_max, alpha_max=envelope.alpha_max,
                      alpha_min=envelope.alpha_min, airspeed_min=airspeed_min,
                      load_factor_per_va2=(k0 + k1 * envelope.alpha_max) / weight,

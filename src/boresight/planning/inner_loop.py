@@ -4,6 +4,8 @@ setpoints), designed by successive loop closure (Beard & McLain, *Small Unmanned
 ch. 6) on the airframe's own linear response.
 
 * roll -> aileron: PID on roll with the roll rate (and the plan's rate as feed-forward);
+  toward the held roll limit the plan's rate is fed forward at most as fast as the loop
+  closes on that limit, and a roll rate past ``p_max`` is braked;
 * pitch -> elevator: the trim elevator at the airspeed as feed-forward, PID on pitch with the
   pitch rate -- the pitch the plan asks for is the camera's aim, so it is tracked, not traded,
   except that above the angle-of-attack limit the nose comes down by the excess (protection)
@@ -166,6 +168,7 @@ class InnerLoop:
     gains: InnerLoopGains | None = None
     roll_rate_max: float = math.radians(60.0)   # setpoint roll is slewed at most this fast
     roll_max: float = math.radians(45.0)        # setpoints are held inside the envelope ...
+    p_max: float = math.inf                     # ... a roll rate past this is braked ...
     pitch_max: float = math.radians(30.0)
     alpha_max: float = math.radians(12.0)       # ... and the angle of attack below this
     alpha_min: float = -math.inf                #     and above this
@@ -243,13 +246,28 @@ class InnerLoop:
             # toward the held roll limit the plan's rate is fed forward (and is the damping's
             # reference) at most as fast as the roll loop itself closes on the limit, so a plan
             # banking into or past it is not followed past it at the plan's rate
-            room = max(self.roll_max - math.copysign(1.0, p_c) * phi, 0.0)
             closing = r.a_phi2 * k.kp_roll / (k.kd_roll * r.a_phi2 + r.a_phi1)
+            room = max(self.roll_max - math.copysign(1.0, p_c) * phi, 0.0)
             p_c = math.copysign(min(abs(p_c), closing * room), p_c)
         # rate feed-forward: the deflection that holds the plan's body rate against the
         # airframe's own damping (a_phi1 p, a_theta1 q), so a planned roll is not followed late
-        d_a = (r.a_phi1 * p_c / r.a_phi2 + k.kp_roll * e[0] + k.ki_roll * self._i[0]
-               - k.kd_roll * (p - p_c))
+        # the roll law is a rate loop on the demand p_dem = p_c + closing e,
+        # d_a = (a_phi1 / a_phi2 + kd) p_dem - kd p (+ the integrator): past the held rate
+        # limit the demand is held at it, and a rate past it is braked (the whole aileron at
+        # 30 deg/s over: the linear response the gains come from underestimates a wing's roll
+        # rate in a fast reversal)
+        closing = r.a_phi2 * k.kp_roll / (k.kd_roll * r.a_phi2 + r.a_phi1)
+        p_dem = p_c + closing * e[0]
+        if abs(p_dem) <= self.p_max:
+            d_a = (r.a_phi1 * p_c / r.a_phi2 + k.kp_roll * e[0] + k.ki_roll * self._i[0]
+                   - k.kd_roll * (p - p_c))
+        else:
+            p_dem = math.copysign(self.p_max, p_dem)
+            d_a = ((r.a_phi1 / r.a_phi2 + k.kd_roll) * p_dem - k.kd_roll * p
+                   + k.ki_roll * self._i[0])
+        over = abs(p) - self.p_max
+        if over > 0.0:
+            d_a -= math.copysign(r.max_deflection[1] * over / math.radians(30.0), p * r.a_phi2)
         d_e = (de_trim + r.a_theta1 * q_c / r.a_theta3 + k.kp_pitch * e[1]
                + k.ki_pitch * self._i[1] - k.kd_pitch * (q - q_c))
         d_r = k.kp_beta * e[2] + k.ki_beta * self._i[2] - k.k_yaw_damper * (rr - r_c)
