@@ -18,12 +18,14 @@ planner:
   kind: mpc
   replan_period_s: 1.0
   baseline: {airspeed_mps: 16}
-  # Under the ceiling: a fixed 16-s horizon of 20 nodes, the first 8 half as long (0.5 s, where
-  # the turn-back is flown), the rest as long as the replan period (the receding shift is exact).
+  # Under the ceiling: a fixed horizon, the first 8 nodes half as long (0.5 s, where the
+  # turn-back is flown), the rest as long as the replan period (the receding shift is exact).
   # Eq. 27 shortens the horizon near the target, and every regrowth leaves the shifted plan
-  # holding its last forces open loop (README, "Operating conditions").
-  horizon: {kind: fixed, fixed_s: 16}
-  mpc: {nodes: 20, fine_nodes: 8}
+  # holding its last forces open loop (README, "Operating conditions"). Over a ferry that lies
+  # at the dock and then leaves, 20 s (24 nodes) keeps it longer than the other ops-* built-ins'
+  # 16 s (README, "The horizon under the ceiling").
+  horizon: {kind: fixed, fixed_s: 20}
+  mpc: {nodes: 24, fine_nodes: 8}
 # Under the ceiling the footprint is ~70 m in radius: the horizon's end state weighs more (aim
 # the camera at the target there, looser on where the aim point is), README "Operating conditions".
 objective: {method: 2, weights: {terminal_cos_xi: 4, terminal_offset: 0.3}}
