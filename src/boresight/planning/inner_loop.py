@@ -242,21 +242,21 @@ class InnerLoop:
         self._i = np.clip(self._i + np.where(near, e, 0.0) * dt, -lim, lim)
         de_trim, dt_trim = r.trim(va_c)
         p_c, q_c, r_c = sp.rates
+        # the roll loop closes on its setpoint at this rate [1/s]: the roll law below is the
+        # rate loop d_a = (a_phi1 / a_phi2 + kd) p_dem - kd p (+ the integrator) on the demand
+        # p_dem = p_c + closing e
+        closing = r.a_phi2 * k.kp_roll / (k.kd_roll * r.a_phi2 + r.a_phi1)
         if p_c != 0.0:
             # toward the held roll limit the plan's rate is fed forward (and is the damping's
-            # reference) at most as fast as the roll loop itself closes on the limit, so a plan
-            # banking into or past it is not followed past it at the plan's rate
-            closing = r.a_phi2 * k.kp_roll / (k.kd_roll * r.a_phi2 + r.a_phi1)
+            # reference) at most as fast as the loop closes on the limit, so a plan banking
+            # into or past it is not followed past it at the plan's rate
             room = max(self.roll_max - math.copysign(1.0, p_c) * phi, 0.0)
             p_c = math.copysign(min(abs(p_c), closing * room), p_c)
         # rate feed-forward: the deflection that holds the plan's body rate against the
-        # airframe's own damping (a_phi1 p, a_theta1 q), so a planned roll is not followed late
-        # the roll law is a rate loop on the demand p_dem = p_c + closing e,
-        # d_a = (a_phi1 / a_phi2 + kd) p_dem - kd p (+ the integrator): past the held rate
-        # limit the demand is held at it, and a rate past it is braked (the whole aileron at
-        # 30 deg/s over: the linear response the gains come from underestimates a wing's roll
-        # rate in a fast reversal)
-        closing = r.a_phi2 * k.kp_roll / (k.kd_roll * r.a_phi2 + r.a_phi1)
+        # airframe's own damping (a_phi1 p, a_theta1 q), so a planned roll is not followed late;
+        # past the held rate limit the roll-rate demand is held at it, and a rate past it is
+        # braked (the whole aileron at 30 deg/s over: the linear response the gains come from
+        # underestimates a wing's roll rate in a fast reversal)
         p_dem = p_c + closing * e[0]
         if abs(p_dem) <= self.p_max:
             d_a = (r.a_phi1 * p_c / r.a_phi2 + k.kp_roll * e[0] + k.ki_roll * self._i[0]
