@@ -17,6 +17,11 @@ sensor: {profile: ideal}   # 2-px pixel noise and nothing else (sensor.profile: 
 estimator: {kind: ukf}
 planner:
   kind: mpc
-  horizon: {kind: dynamic, max_s: 20, min_s: 12}
-  mpc: {recapture: true}
+  # Under the ceiling as the ops-* built-ins: a fixed 16-s horizon of 20 nodes, the first 8
+  # half as long (README, "The horizon under the ceiling"); eq. 27's horizon kept the target
+  # 0.797 of the time over seeds 0-3 against 0.884 with these settings.
+  horizon: {kind: fixed, fixed_s: 16}
+  mpc: {recapture: true, nodes: 20, fine_nodes: 8}
   baseline: {airspeed_mps: 16}
+# The horizon's end weighs more under the ceiling, as in the ops-* built-ins.
+objective: {weights: {terminal_cos_xi: 4, terminal_offset: 0.3}}
