@@ -162,17 +162,23 @@ def test_rejected_iterate_flies_the_best_candidate_in_the_envelope(parts, monkey
     assert plan.feedback is not None            # a rollout flies as its autopilot law
 
 
-def test_fallback_on_exception_uses_shifted_plan_then_baseline(parts, monkeypatch):
-    planner = _planner(parts, FAST, DynamicHorizon(t_max=10.0, t_min=6.0))
+def _boom(*args, **kwargs):
+    raise RuntimeError("injected")
+
+
+def _first_plan(planner):
+    """The start of the fallback tests: a 4 m/s target 50 m ahead, the first (own) plan."""
     x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
     tg = Straight(0.0, 0.0, 4.0, 0.0)
     first = planner.plan(0.0, x0, tg.state(0.0))
     assert not first.stats.fallback
+    return x0, tg, first
 
-    def boom(*args, **kwargs):
-        raise RuntimeError("injected")
 
-    monkeypatch.setattr(planner.receding, "candidates", boom)
+def test_fallback_on_exception_uses_shifted_plan_then_baseline(parts, monkeypatch):
+    planner = _planner(parts, FAST, DynamicHorizon(t_max=10.0, t_min=6.0))
+    x0, tg, first = _first_plan(planner)
+    monkeypatch.setattr(planner.receding, "candidates", _boom)
     second = planner.plan(1.0, first.predicted_states[1], tg.state(1.0))
     assert second.stats.fallback and "shifted" in second.stats.status
     assert "injected" in second.stats.status
@@ -190,22 +196,15 @@ def test_after_the_fallback_planner_flew_the_next_replan_starts_from_what_flew(p
     import boresight.planning.mpc.planner as planner_module
 
     planner = _planner(parts, settings(max_solve_time_s=None, first_deadline_s=1e4))
-    x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
-    tg = Straight(0.0, 0.0, 4.0, 0.0)
-    first = planner.plan(0.0, x0, tg.state(0.0))
-    assert not first.stats.fallback
-
-    def boom(*args, **kwargs):
-        raise RuntimeError("injected")
-
+    _, tg, first = _first_plan(planner)
     with monkeypatch.context() as m:   # a failure with the old plan unsafe: the guidance flies
-        m.setattr(planner.receding, "candidates", boom)
+        m.setattr(planner.receding, "candidates", _boom)
         m.setattr(planner.receding, "safe_open_loop", lambda *a, **k: False)
         x1 = first.predicted_states[1]
         guided = planner.plan(1.0, x1, tg.state(1.0))
     assert guided.stats.fallback and guided.stats.status.startswith("fallback baseline")
     with monkeypatch.context() as m:   # failing again: the pre-guidance plan is not replayed
-        m.setattr(planner.receding, "candidates", boom)
+        m.setattr(planner.receding, "candidates", _boom)
         again = planner.plan(2.0, x1, tg.state(2.0))
     assert again.stats.status.startswith("fallback baseline"), again.stats.status
     deadlines = []
