@@ -82,7 +82,9 @@ class UKF(KalmanEstimator):
         """The widest heading spread [rad] the state's sigma points represent, ``pi /
         sqrt(n + lambda)`` over the full state: the filter holds it there
         (:func:`~boresight.estimation.sigma_points.cap_heading_spread`)."""
-        pts = dataclasses.replace(self.points, n=self.n)   # the full state's (set up before)
+        # the full state's points, built here: the base class's set-up asks for the predictor
+        # before ``points_full`` exists
+        pts = dataclasses.replace(self.points, n=self.n)
         return math.pi / math.sqrt(pts.n + pts.lam)
 
     def _predict(self, mean: FloatArray, cov: FloatArray, dt: float
