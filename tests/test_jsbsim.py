@@ -98,6 +98,27 @@ def test_wind_is_the_velocity_of_the_air(plant):
     assert air_relative(x, wind)[3:6] == pytest.approx(aero, abs=1e-6)
 
 
+def test_a_start_in_a_crosswind_is_trimmed_in_the_air_mass(plant):
+    """Started in 10 m/s of wind across its nose the Cub flies its airspeed and heading
+    relative to the air, without sideslip, and stays there on its trimmed controls."""
+    from boresight.plant.wind import steady_wind_ned
+
+    wind = steady_wind_ned(10.0, 120.0)
+    x0 = plant.start(level_state(0.0, 0.0, 300.0, 25.0, math.radians(30.0)), wind)
+    xa = air_relative(x0, wind)
+    assert np.linalg.norm(xa[3:6]) == pytest.approx(25.0, abs=1e-3)
+    assert x0[8] == pytest.approx(math.radians(30.0), abs=1e-6)
+    assert xa[4] == pytest.approx(0.0, abs=1e-3)                       # no sideslip
+    xs = _hold(plant, x0, 10.0, wind)
+    xa = air_relative(xs.T, wind[:, None]).T
+    assert np.ptp(np.linalg.norm(xa[:, 3:6], axis=1)) < 0.2
+    assert np.max(np.abs(np.degrees(np.arctan2(xa[:, 4], xa[:, 3])))) < 0.5
+    assert np.ptp(xs[:, 2]) < 2.0 and np.degrees(np.ptp(xs[:, 8])) < 0.5
+    d = xs[-1, 0:2] - xs[0, 0:2]                          # the ground track: air + wind
+    air = 25.0 * np.array([math.cos(math.radians(30.0)), math.sin(math.radians(30.0))])
+    np.testing.assert_allclose(d / 10.0, air + wind[:2], atol=0.3)
+
+
 def test_a_trimmed_flight_stays_trimmed(plant):
     x0 = plant.start(level_state(0.0, 0.0, 300.0, 28.0, 1.0))
     xs = _hold(plant, x0, 20.0)

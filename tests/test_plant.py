@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 from planners import RecordingPlanner
 
-from boresight.aircraft import AircraftParams, air_relative, level_state, rigid_body_derivative
+from boresight.aircraft import (
+    AircraftParams,
+    air_relative,
+    ground_relative,
+    level_state,
+    rigid_body_derivative,
+)
 from boresight.planning.inner_loop import InnerLoop, Setpoint, linearize
 from boresight.plant.aerosonde import AerodynamicPlant, AeroParams, aero_forces, trim_level
 
@@ -369,9 +375,10 @@ def test_wind_is_recorded_and_the_air_relative_envelope_is_checked():
     assert r.metrics["envelope_violations"]["airspeed_mps"] < 0.5
 
 
-def test_wind_aware_planning_keeps_the_airspeed_the_blind_one_does_not():
-    """With a 10 m/s wind a planner that takes ground speed for airspeed flies below the
-    envelope's minimum airspeed downwind; the wind-aware one keeps it."""
+def test_wind_aware_planning_keeps_the_air_relative_envelope_the_blind_one_does_not():
+    """With a 10 m/s wind a planner that takes the ground velocity for the air velocity flies
+    crabbed past the sideslip limit (and, given a whole run, below the slowest airspeed
+    downwind: 9.5 m/s of it in 100 s); the wind-aware one keeps the envelope."""
     from boresight.pipeline import run_scenario
 
     out = {}
@@ -380,8 +387,10 @@ def test_wind_aware_planning_keeps_the_airspeed_the_blind_one_does_not():
                                         "planner.mpc.max_solve_time_s=5",
                                         "wind={speed_mps: 10, from_deg: 0}",
                                         f"planner.wind={mode}"])
-        out[mode] = r.metrics["envelope_violations"]["airspeed_mps"]
-    assert out["estimate"] < 0.5 < out["none"]
+        out[mode] = r.metrics["envelope_violations"]
+    air = ("airspeed_mps", "alpha_deg", "beta_deg")
+    assert max(out["estimate"][k] for k in air) < 0.5
+    assert out["none"]["beta_deg"] > 5.0
 
 
 @pytest.mark.parametrize("mode", ["estimate", "truth", "none"])
@@ -433,6 +442,57 @@ def test_the_rigid_body_in_wind_starts_from_its_ground_velocity_less_the_wind():
     for t, x, w in rec.states:
         i = int(round(t / setup.dt))
         np.testing.assert_allclose(x, air_relative(run.x[i], w), atol=1e-12)
+
+
+def test_ground_relative_undoes_air_relative():
+    rng = np.random.default_rng(11)
+    x = np.r_[rng.normal(size=3), 25.0 + rng.normal(size=3), rng.uniform(-0.6, 0.6, 3),
+              rng.normal(size=3)]
+    w = np.array([4.0, -7.0, 0.5])
+    np.testing.assert_allclose(ground_relative(air_relative(x, w), w), x, atol=1e-12)
+    # the air velocity is the ground velocity less the wind, turned into body axes
+    from boresight.frames import R_bv
+
+    R = R_bv(*x[6:9])
+    np.testing.assert_allclose(R @ ground_relative(x, w)[3:6], R @ x[3:6] + w, atol=1e-12)
+
+
+@pytest.mark.parametrize("plant_kind", ["rigid-body", "aerosonde"])
+@pytest.mark.parametrize("from_deg", [0.0, 90.0, 225.0])
+def test_a_start_in_wind_flies_the_airspeed_in_the_air_mass(plant_kind, from_deg):
+    """The start is flown in the steady wind (the aircraft has been flying in it): the
+    airspeed and heading asked for are relative to the air, no sideslip, and the ground
+    velocity is that plus the wind -- not a still-air start struck by the whole wind."""
+    from boresight.config import load_scenario
+    from boresight.plant.wind import steady_wind_ned
+    from boresight.sim.build import build_setup
+
+    extra = AERO if plant_kind == "aerosonde" else []
+    sc = load_scenario("paper-sine", [*extra, "initial.heading_deg=30",
+                                      f"wind={{speed_mps: 10, from_deg: {from_deg}}}"])
+    setup = build_setup(sc)
+    w = steady_wind_ned(10.0, from_deg)
+    x_air = air_relative(setup.x0, w)
+    assert x_air[3:6] == pytest.approx([sc.initial.airspeed_mps, 0.0, 0.0], abs=1e-12)
+    assert setup.x0[8] == pytest.approx(math.radians(30.0))
+    calm = build_setup(load_scenario("paper-sine", [*extra, "initial.heading_deg=30"]))
+    np.testing.assert_array_equal(calm.x0, x_air)        # still air: the start as before
+
+
+def test_a_crosswind_start_has_no_sideslip_transient():
+    """10 m/s across the Aerosonde's nose from the first step: its sideslip stays within the
+    envelope and its yaw rate small (started in still air it met 22 deg of sideslip and
+    160 deg/s of yaw rate in the first second)."""
+    from boresight.pipeline import run_scenario
+
+    r = run_scenario("paper-sine", [*AERO, "duration_s=3", "estimator.kind=truth",
+                                    "planner.mpc.max_solve_time_s=5", "initial.heading_deg=0",
+                                    "wind={speed_mps: 10, from_deg: 90}"])
+    beta = np.degrees(np.arctan2(r.run.x_air[:, 4], np.linalg.norm(r.run.x_air[:, 3:6],
+                                                                     axis=1)))
+    assert np.max(np.abs(beta)) < 5.0
+    assert np.max(np.abs(np.degrees(r.run.x[:, 11]))) < 30.0
+    assert r.metrics["replan"]["failures"] == 0
 
 
 def test_rigid_body_plant_step_is_rk4_step_bit_for_bit():

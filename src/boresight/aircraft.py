@@ -23,7 +23,7 @@ from boresight.frames import R_bv, euler_rates
 __all__ = [
     "STATE_NAMES", "STATE_UNITS", "AircraftParams", "Envelope", "rigid_body_derivative",
     "gravity_body", "dynamics", "rk4_step", "airspeed", "angle_of_attack", "sideslip",
-    "ned_velocity", "level_state", "rk4", "air_relative",
+    "ned_velocity", "level_state", "rk4", "air_relative", "ground_relative",
 ]
 
 STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r")
@@ -176,6 +176,12 @@ def air_relative(x: np.ndarray, wind_ned: np.ndarray) -> np.ndarray:
     w = np.asarray(wind_ned, dtype=float)
     x[3:6] = x[3:6] - np.einsum("ji...,j...->i...", R, w)
     return x
+
+
+def ground_relative(x: np.ndarray, wind_ned: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`air_relative`: a state whose body velocity is relative to the air
+    made inertial again, ``(u, v, w) + R_bv^T wind`` (a start flown in the air mass)."""
+    return air_relative(x, -np.asarray(wind_ned, dtype=float))
 
 
 def level_state(north: float, east: float, altitude: float, airspeed: float, heading: float,

@@ -74,7 +74,10 @@ class AircraftSpec(Spec):
 
 
 class InitialState(Spec):
-    """Aircraft start: level, wings level, flying along ``heading_deg`` at ``airspeed_mps``."""
+    """Aircraft start: level, wings level, flying along ``heading_deg`` at ``airspeed_mps``.
+
+    In a steady wind the airspeed and the attitude are relative to the air mass (the aircraft
+    has been flying in that wind, no sideslip); its ground velocity is that plus the wind."""
 
     north_m: float = Field(-150.0, ge=-1e5, le=1e5)
     east_m: float = Field(-60.0, ge=-1e5, le=1e5)

@@ -13,7 +13,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field
 
-from boresight.aircraft import AircraftParams, Envelope
+from boresight.aircraft import AircraftParams, Envelope, ground_relative
 from boresight.config._base import ScenarioError, Spec
 from boresight.config.aircraft import (
     AircraftSpec,
@@ -75,13 +75,21 @@ class BuiltPlant:
     x0: np.ndarray
 
 
-def build_plant(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState) -> BuiltPlant:
+def build_plant(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState,
+                wind_ned: np.ndarray | None = None) -> BuiltPlant:
     """The plant of ``spec``. The rigid body and the Aerosonde fly the ``aircraft`` block's
-    mass, inertia and envelope; a JSBSim aircraft its own (:func:`_build_jsbsim`)."""
+    mass, inertia and envelope; a JSBSim aircraft its own (:func:`_build_jsbsim`).
+
+    The start is flown in the air mass of the steady wind ``wind_ned`` [m/s NED] (None: still
+    air): ``initial.airspeed_mps`` and the attitude are relative to the air, as an aircraft that
+    has been flying in that wind holds them, and the ground velocity is that plus the wind --
+    not a still-air start struck by the whole wind at once."""
     if spec.kind == "jsbsim":
-        return _build_jsbsim(spec, aircraft, initial)
+        return _build_jsbsim(spec, aircraft, initial, wind_ned)
     params, envelope = build_params(aircraft), build_envelope(aircraft.envelope)
     x0 = build_initial_state(initial)
+    if wind_ned is not None:
+        x0 = ground_relative(x0, wind_ned)
     if spec.kind == "rigid-body":
         from boresight.plant.rigid_body import RigidBodyPlant
 
@@ -124,7 +132,8 @@ def _inner_loop(response: AirframeResponse, params: AircraftParams, envelope: En
                      load_factor_min_per_va2=(k0 + k1 * envelope.alpha_min) / weight)
 
 
-def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState) -> BuiltPlant:
+def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState,
+                  wind_ned: np.ndarray | None = None) -> BuiltPlant:
     """A JSBSim aircraft: its mass and inertia from its files, its envelope from its flight
     model (the scenario's changed envelope settings win), trims over that envelope at the start
     altitude, the lift curve fitted to them and the inner loop designed on its response
@@ -168,7 +177,7 @@ def _build_jsbsim(spec: PlantSpec, aircraft: AircraftSpec, initial: InitialState
                          roll_error_max=math.radians(15.0))
     # a weak engine loses speed in a pull-up faster than the throttle restores it: speed
     # protection at the envelope's slowest speed (the next plan must start inside it)
-    x0 = plant.start(build_initial_state(initial))
+    x0 = plant.start(build_initial_state(initial), wind_ned)
     loop = _inner_loop(response, plant.params, envelope, plant.lift_curve(), gains,
                        envelope.airspeed_min)
     return BuiltPlant(plant, loop, plant.params, envelope, x0)

@@ -37,6 +37,15 @@ class WindSpec(Spec):
     def calm(self) -> bool:
         return self.speed_mps == 0.0 and self.turbulence == "none" and not self.gusts
 
+    def steady_ned(self) -> np.ndarray | None:
+        """The steady wind in NED [m/s], the air mass a run starts in (None: no steady
+        wind)."""
+        if self.speed_mps == 0.0:
+            return None
+        from boresight.plant.wind import steady_wind_ned
+
+        return steady_wind_ned(self.speed_mps, self.from_deg)
+
 
 def build_wind(spec: WindSpec, nominal_airspeed_mps: float, dt_s: float,
                rng: np.random.Generator):

@@ -131,6 +131,7 @@ class JSBSimPlant:
         self._m0 = _A * (1.0 - _E2) / (1.0 - _E2 * s) ** 1.5        # meridian radius
         self._n0 = _A / math.sqrt(1.0 - _E2 * s) * math.cos(self.lat0)  # parallel radius
         self._start = np.array([0.0, 0.0, -100.0, 25.0, 0, 0, 0, 0, 0.0, 0, 0, 0])
+        self._wind0: np.ndarray | None = None
         self._design = self._load()
         self.wing_area = self._design["metrics/Sw-sqft"] * FT * FT
         self.actuators = Surfaces(tuple(self._full_deflection(i) for i in range(3)))
@@ -198,13 +199,25 @@ class JSBSimPlant:
     def _read_forces(fdm) -> np.ndarray:
         return np.r_[[fdm[p] * LBF for p in _FORCES], [fdm[p] * FT_LBF for p in _MOMENTS]]
 
-    def _trim(self, fdm, x: np.ndarray, gamma: float) -> bool:
+    def _trim(self, fdm, x: np.ndarray, gamma: float, wind_ned: np.ndarray | None = None) -> bool:
         """Trim ``fdm`` straight and level (or climbing at ``gamma``) at the airspeed, heading,
-        position and altitude of ``x``; the trim is folded into the commands."""
-        self._set_ic(fdm, np.r_[x[0:3], float(np.linalg.norm(x[3:6])), 0, 0, 0, 0, x[8], 0, 0, 0])
-        fdm["ic/alpha-rad"], fdm["ic/beta-rad"], fdm["ic/gamma-rad"] = 0.0, 0.0, gamma
-        for name in _WIND:
-            fdm[name] = 0.0
+        position and altitude of ``x``; the trim is folded into the commands. In a steady
+        horizontal ``wind_ned`` [m/s] (level only) the airspeed is relative to that air mass:
+        JSBSim's initial wind is set first, then the inertial body velocity that flies the
+        airspeed along the nose in it (setting the angles instead would turn the heading)."""
+        V = float(np.linalg.norm(x[3:6]))
+        if wind_ned is None or not np.any(wind_ned[:2]):
+            self._set_ic(fdm, np.r_[x[0:3], V, 0, 0, 0, 0, x[8], 0, 0, 0])
+            fdm["ic/alpha-rad"], fdm["ic/beta-rad"], fdm["ic/gamma-rad"] = 0.0, 0.0, gamma
+            for name in _WIND:
+                fdm[name] = 0.0
+        else:
+            wn, we = float(wind_ned[0]), float(wind_ned[1])
+            fdm["ic/vw-mag-fps"] = math.hypot(wn, we) / FT
+            fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(we, wn))   # the way it blows
+            c, s = math.cos(x[8]), math.sin(x[8])
+            self._set_ic(fdm, np.r_[x[0:3], V + wn * c + we * s, -wn * s + we * c, 0, 0, 0,
+                                    x[8], 0, 0, 0])
         fdm.run_ic()
         fdm["propulsion/set-running"] = -1
         fdm["fcs/mixture-cmd-norm"] = 1.0
@@ -259,16 +272,17 @@ class JSBSimPlant:
         return self.lift
 
     # --- flying --------------------------------------------------------------------------
-    def start(self, x0: np.ndarray) -> np.ndarray:
-        """Fly from the position, altitude, airspeed and heading of ``x0`` (trimmed level);
-        the trimmed 12-state."""
+    def start(self, x0: np.ndarray, wind_ned: np.ndarray | None = None) -> np.ndarray:
+        """Fly from the position, altitude, airspeed and heading of ``x0`` (trimmed level in
+        the steady ``wind_ned`` [m/s], None: still air); the trimmed 12-state."""
         self._start = np.array(x0, dtype=float)
+        self._wind0 = None if wind_ned is None else np.array(wind_ned, dtype=float)
         self.reset()
         return self._read_state(self._fdm, psi_ref=float(self._start[8]))
 
     def reset(self) -> None:
         self._fdm, self._dt = self._load(), None
-        if not self._trim(self._fdm, self._start, 0.0):
+        if not self._trim(self._fdm, self._start, 0.0, self._wind0):
             raise ValueError(f"JSBSim cannot trim the {self.aircraft} level at "
                              f"{np.linalg.norm(self._start[3:6]):.1f} m/s")
         self.delta = self._read_delta(self._fdm)

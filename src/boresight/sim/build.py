@@ -29,7 +29,7 @@ __all__ = ["build_setup"]
 def build_setup(sc: Scenario, on_build: Callable[[str], None] | None = None) -> Setup:
     """All run objects for ``sc``. ``on_build(message)`` is told when the MPC's solver is
     compiled (once per machine) or could not be."""
-    flown = build_plant(sc.plant, sc.aircraft, sc.initial)
+    flown = build_plant(sc.plant, sc.aircraft, sc.initial, sc.wind.steady_ned())
     params, env, cam = flown.params, flown.envelope, build_camera(sc.camera)
     plant, inner_loop = flown.plant, flown.inner_loop
     target = build_target(sc.target, sc.duration_s, np.random.default_rng(sc.seed))
