@@ -64,7 +64,8 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                "deadline_fraction": 0.5, "fine_nodes": 4, "recapture": False, "jit": False,
                "target_path": "forecast", "recovery_s": 4.0, "lift_cap": True,
                "fallback": "rollout", "max_lift_gap_g": 0.5, "pursuit_guess": True,
-               "retry_from_rollouts": True, "hold_tail_s": 2.0, "guesses": "unseen"}
+               "retry_from_rollouts": True, "hold_tail_s": 2.0, "guesses": "unseen",
+               "tau_slow": 0.02, "slow_speeds_mps": (1.0, 3.0), "slow_speed_window_s": 5.0}
     assert set(changes) == set(MPCSpec.model_fields)
     for name, value in changes.items():
         got = build_mpc_settings(MPCSpec(**{name: value}), ObjectiveSpec())
@@ -83,6 +84,9 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                               ObjectiveSpec()).receding.retry_from_rollouts
     assert build_mpc_settings(MPCSpec(hold_tail_s=2.0),
                               ObjectiveSpec()).receding.hold_tail_s == 2.0
+    r = build_mpc_settings(MPCSpec(tau_slow=0.015, slow_speeds_mps=(1.0, 3.0),
+                                   slow_speed_window_s=5.0), ObjectiveSpec()).reward
+    assert (r.tau_slow, r.slow_speeds, r.speed_window_s) == (0.015, (1.0, 3.0), 5.0)
 
 
 def test_sensor_block_builds_the_detector_it_describes():

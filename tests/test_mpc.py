@@ -355,6 +355,39 @@ def test_recapture_flies_toward_likely_target(parts):
     assert e_on > e_off + 0.1
 
 
+def test_a_slow_target_sharpens_the_reward(parts):
+    """tau is tau_slow up to the first slow speed, tau from the second on, linear between; and
+    the planner's warm solves are parameterised with the tau of the target it is given."""
+    r = RewardSettings(tau=0.02, tau_slow=0.01, slow_speeds=(2.5, 5.0))
+    assert [r.tau_at(v) for v in (0.0, 2.5, 3.75, 5.0, 9.0)] == pytest.approx(
+        [0.01, 0.01, 0.015, 0.02, 0.02], abs=1e-15)
+    assert r.tau_at(5.0) == 0.02 and r.tau_at(12.0) == 0.02        # exactly: moving targets
+    assert RewardSettings(tau_slow=0.02).tau_at(0.0) == 0.02        # the old law, one tau
+    planner = _planner(parts)
+    x0 = initial_state(north=-60.0, east=0.0, altitude=150.0, airspeed=18.0, heading=0.0)
+    build, seen = planner.tr.parameters, []
+
+    def spy(*args, **kwargs):
+        seen.append(args[4])                     # tau at the horizon's start
+        return build(*args, **kwargs)
+
+    planner.tr.parameters = spy
+    for t, speed in ((0.0, 0.0), (1.0, 0.0), (2.0, 3.75), (3.0, 6.0)):
+        seen.clear()
+        planner.plan(t, x0, Straight(0.0, 0.0, speed, 0.0).state(t))
+        warm = FAST.reward.tau_at(speed)
+        assert warm in seen and set(seen) <= {warm, FAST.reward.tau_cold}
+        x0 = planner._prev_plan.predicted_states[1].copy()
+    # the speed that sets it: now, or its low-pass over 20 s if larger -- a target that only
+    # pauses (9 s stopped after 30 s at 8 m/s) keeps the moving target's tau
+    planner.reset()
+    speeds = [planner.typical_speed(float(t), 8.0 if t < 30 else 0.0) for t in range(39)]
+    assert speeds[29] == 8.0 and speeds[-1] == pytest.approx(8.0 * 0.95**9)
+    assert FAST.reward.tau_at(speeds[-1]) == 0.02
+    planner.reset()
+    assert [planner.typical_speed(float(t), 0.3) for t in range(3)] == [0.3, 0.3, 0.3]
+
+
 def test_tau_grows_with_estimate_uncertainty(parts):
     """The widening follows the filter's own predicted spread: it scales with the factor, with
     the standard deviations of speed and heading (times the speed), and inversely with height;

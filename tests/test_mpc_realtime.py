@@ -119,6 +119,18 @@ def test_closed_loop_under_the_ceiling_keeps_a_slow_target_in_view(ceiling_run):
     assert run.info.envelope.violations(run.x.T, run.u[:, :3].T, run.u[:, 3:].T) == {}
 
 
+def test_a_still_target_under_the_ceiling_is_kept_on_chords_along_the_edge():
+    """``ops-still`` on the true target: the slow-target reward keeps a target that stands
+    still in view most of the time (measured 0.87 over 60 s; 0.83-0.88 from 12 starts over
+    100 s, against 0.65-0.75 with the moving targets' smoother edge), inside the envelope."""
+    from boresight.pipeline import run_scenario
+
+    r = run_scenario("ops-still", ["duration_s=60", "estimator.kind=truth"])
+    assert r.metrics["fraction_in_view"] > 0.8
+    assert r.metrics["replan"]["flown_instead"]["baseline"] == 0
+    assert r.metrics["envelope_ok"]
+
+
 class TurningPredictor:
     """A filter that predicts a turn at 6 deg/s (the mean state says north)."""
 

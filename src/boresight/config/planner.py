@@ -93,6 +93,17 @@ class MPCSpec(Spec):
                                    "the horizon with the estimate's predicted spread (speed "
                                    "and heading uncertainty), times this factor; 0 plans on the "
                                    "mean alone.")
+    tau_slow: float = Field(default(RewardSettings, "tau_slow"), gt=0, le=1, description="The "
+                            "sharpness tau for a slow target (predicted ground speed up to "
+                            "slow_speeds_mps[0]); tau from slow_speeds_mps[1] on, linear "
+                            "between. Set it to tau for one sharpness at every speed.")
+    slow_speeds_mps: tuple[float, float] = Field(default(RewardSettings, "slow_speeds"),
+                                                 description="Where tau_slow ends and tau "
+                                                 "begins [m/s].")
+    slow_speed_window_s: float = Field(default(RewardSettings, "speed_window_s"), gt=0,
+                                       le=600, description="The target's speed that sets "
+                                       "tau is its speed now or its low-pass over this "
+                                       "window, whichever is larger (a pause keeps tau).")
     tau_rate_per_s: float = Field(default(RewardSettings, "tau_rate"), ge=0, le=1,
                                   description="Growth of tau along the horizon: tau(t) = tau + "
                                   "tau_rate_per_s * t.")
@@ -152,6 +163,14 @@ class MPCSpec(Spec):
                       "functions with the C compiler (once per machine, cached; several times "
                       "faster solves).")
 
+    @model_validator(mode="after")
+    def _slow_speeds(self) -> MPCSpec:
+        lo, hi = self.slow_speeds_mps
+        if not 0.0 <= lo < hi <= 100.0:
+            raise ValueError(f"slow_speeds_mps must be two speeds 0 <= low < high <= 100 m/s, "
+                             f"got {list(self.slow_speeds_mps)}")
+        return self
+
 
 class PlannerSpec(Spec):
     kind: Literal["baseline", "mpc"] = Field("baseline", description="baseline: guidance + "
@@ -190,7 +209,9 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
                           lift_cap=spec.lift_cap),
         objective=build_objective(objective),
         reward=rep(RewardSettings(), tau=spec.tau, tau_rate=spec.tau_rate_per_s,
-                   tau_uncertainty=spec.tau_uncertainty),
+                   tau_uncertainty=spec.tau_uncertainty, tau_slow=spec.tau_slow,
+                   slow_speeds=tuple(spec.slow_speeds_mps),
+                   speed_window_s=spec.slow_speed_window_s),
         solver=rep(SolverSettings(), max_iter=spec.max_iter, max_cold_iter=spec.max_iter,
                    max_solve_time_s=spec.max_solve_time_s,
                    deadline_fraction=spec.deadline_fraction, jit=spec.jit),

@@ -39,7 +39,12 @@ from boresight.planning.base import (
 )
 from boresight.planning.horizon import FixedHorizon, HorizonPolicy
 from boresight.planning.inner_loop import Setpoint
-from boresight.planning.mpc.recapture import is_lost, node_targets, oracle_targets
+from boresight.planning.mpc.recapture import (
+    TypicalSpeed,
+    is_lost,
+    node_targets,
+    oracle_targets,
+)
 from boresight.planning.mpc.receding import (
     Candidate,
     Receding,
@@ -108,6 +113,7 @@ class MPCPlanner:
         self._u_last = np.zeros(6)
         self._t_solved = -math.inf
         self._rejected = False
+        self.typical_speed = TypicalSpeed(self.s.reward.speed_window_s)
         self.horizon_policy.reset()
 
     def plan(self, t: float, own_state: np.ndarray, target: TargetState,
@@ -123,6 +129,7 @@ class MPCPlanner:
         if self._flown is not None:   # the control the aircraft flies now
             self._u_last = np.asarray(self._flown.control(t - 1e-6, x0), dtype=float)
         self._iters, self._status = 0, "no solve"
+        self._speed = self.typical_speed(t, float(target.speed))
         try:
             flown, info = self._replan(t, dt, x0, target, estimate, seen, lost)
         except Exception as exc:  # noqa: BLE001 - a planner must never raise
@@ -177,7 +184,7 @@ class MPCPlanner:
             return tr.parameters(x0, self._u_last, path, dt, tau, rate, self.camera,
                                  self._wind)
 
-        p, p_cold = params(s.reward.tau), params(s.reward.tau_cold)
+        p, p_cold = params(s.reward.tau_at(self._speed)), params(s.reward.tau_cold)
         bw = rc.bounds = start_bounds(tr, x0, p, dt)
         cands = rc.candidates(var.fg, self._prev, t, dt, x0, p, seen, lost, self._rejected,
                               path=path)

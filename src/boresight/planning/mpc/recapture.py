@@ -44,7 +44,7 @@ from boresight.planning.mpc.settings import RecaptureSettings
 from boresight.target import TargetState
 from boresight.target.model import predict_constant_velocity
 
-__all__ = ["is_lost", "node_targets", "oracle_targets", "sigma_positions",
+__all__ = ["TypicalSpeed", "is_lost", "node_targets", "oracle_targets", "sigma_positions",
            "tau_from_uncertainty"]
 
 
@@ -129,3 +129,20 @@ def tau_from_uncertainty(k: float, fov: float, height_m: float,
     P, v = np.asarray(estimate.cov), float(estimate.mean[2])
     rate = math.sqrt((v**2) * max(P[3, 3], 0.0) + max(P[2, 2], 0.0))
     return k * math.sin(fov / 2.0) * rate / max(height_m, 10.0)
+
+class TypicalSpeed:
+    """The target's speed now or its low-pass over ``window_s``, whichever is larger: what sets
+    a slow target's sharper reward (``RewardSettings.tau_at``) -- a target that only pauses, as
+    a car at a junction, keeps the moving target's. Called once per replan."""
+
+    def __init__(self, window_s: float) -> None:
+        self.window_s, self.avg, self.t = window_s, None, -math.inf
+
+    def __call__(self, t: float, speed: float) -> float:
+        if self.avg is None:
+            avg = speed
+        else:
+            a = min(max(t - self.t, 0.0) / self.window_s, 1.0)
+            avg = self.avg + a * (speed - self.avg)
+        self.avg, self.t = avg, t
+        return max(speed, avg)

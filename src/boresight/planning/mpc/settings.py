@@ -73,12 +73,32 @@ class RewardSettings:
     tau_uncertainty : with a filter's estimate, tau also grows with the predicted spread of the
         target: ``tau_uncertainty * sin(mu/2) * sqrt((v s_psi)^2 + s_v^2) / h`` per second, so
         the plan does not ride the edge of the view where an estimation error loses the target.
+    tau_slow, slow_speeds, speed_window_s : a slow target's sharpness: at a ground speed up
+        to ``slow_speeds[0]`` [m/s] the warm solves' tau is ``tau_slow``, from
+        ``slow_speeds[1]`` on ``tau``, linear between; the speed is the target's now or its
+        low-pass over ``speed_window_s``, whichever is larger, so a target that only pauses
+        keeps the moving target's tau. An aircraft that cannot stay over a still target keeps
+        it longest on chords along the edge of the view with short turns; a smooth edge makes
+        the plan pass over it and turn back far out (README, "Operating conditions": a still
+        target under the 120-m ceiling 0.693 -> 0.866 in view over 12 starts).
     """
 
     tau: float = 0.02
     tau_cold: float = 0.05
     tau_rate: float = 0.001
     tau_uncertainty: float = 1.5
+    tau_slow: float = 0.01
+    slow_speeds: tuple[float, float] = (2.5, 5.0)
+    speed_window_s: float = 20.0
+
+    def tau_at(self, speed: float) -> float:
+        """The warm solves' tau for a target predicted to move at ``speed`` [m/s]."""
+        lo, hi = self.slow_speeds
+        if not speed < hi:
+            return self.tau
+        if speed <= lo:
+            return self.tau_slow
+        return self.tau_slow + (self.tau - self.tau_slow) * (speed - lo) / (hi - lo)
 
 
 @dataclass(frozen=True)
