@@ -27,6 +27,9 @@ either no measurement has been taken in for more than ``after_s`` seconds (the e
 measured (a cue). Then, over the nodes that end within ``horizon_s``, the
 tracking reward of the mean is replaced by the expected visibility over the 9 sigma points at
 the node end (``sum_i w_i sigma_i g_i``).
+
+**How fast the target typically moves** (:class:`TypicalSpeed`) sets the reward's sharpness for
+a slow target (``RewardSettings.tau_at``): its speed now or its low-pass, whichever is larger.
 """
 
 from __future__ import annotations
@@ -129,6 +132,7 @@ def tau_from_uncertainty(k: float, fov: float, height_m: float,
     P, v = np.asarray(estimate.cov), float(estimate.mean[2])
     rate = math.sqrt((v**2) * max(P[3, 3], 0.0) + max(P[2, 2], 0.0))
     return k * math.sin(fov / 2.0) * rate / max(height_m, 10.0)
+
 
 class TypicalSpeed:
     """The target's speed now or its low-pass over ``window_s``, whichever is larger: what sets
