@@ -464,6 +464,7 @@ def test_a_start_in_wind_flies_the_airspeed_in_the_air_mass(plant_kind, from_deg
     airspeed and heading asked for are relative to the air, no sideslip, and the ground
     velocity is that plus the wind -- not a still-air start struck by the whole wind."""
     from boresight.config import load_scenario
+    from boresight.config.aircraft import build_initial_state
     from boresight.plant.wind import steady_wind_ned
     from boresight.sim.build import build_setup
 
@@ -476,7 +477,8 @@ def test_a_start_in_wind_flies_the_airspeed_in_the_air_mass(plant_kind, from_deg
     assert x_air[3:6] == pytest.approx([sc.initial.airspeed_mps, 0.0, 0.0], abs=1e-12)
     assert setup.x0[8] == pytest.approx(math.radians(30.0))
     calm = build_setup(load_scenario("paper-sine", [*extra, "initial.heading_deg=30"]))
-    np.testing.assert_array_equal(calm.x0, x_air)        # still air: the start as before
+    np.testing.assert_allclose(calm.x0, x_air, atol=1e-12)   # the same start in still air
+    np.testing.assert_array_equal(calm.x0, build_initial_state(sc.initial))  # as before
 
 
 def test_a_crosswind_start_has_no_sideslip_transient():
