@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from boresight.aircraft import gravity_body, rigid_body_derivative
+from boresight.aircraft import gravity_body, ground_relative, rigid_body_derivative
 from boresight.plant.jsbsim_airframe import (
     FT,
     FT_LBF,
@@ -205,9 +205,9 @@ class JSBSimPlant:
         horizontal ``wind_ned`` [m/s] (level only) the airspeed is relative to that air mass:
         JSBSim's initial wind is set first, then the inertial body velocity that flies the
         airspeed along the nose in it (setting the angles instead would turn the heading)."""
-        V = float(np.linalg.norm(x[3:6]))
+        level = np.r_[x[0:3], float(np.linalg.norm(x[3:6])), 0, 0, 0, 0, x[8], 0, 0, 0]
         if wind_ned is None or not np.any(wind_ned[:2]):
-            self._set_ic(fdm, np.r_[x[0:3], V, 0, 0, 0, 0, x[8], 0, 0, 0])
+            self._set_ic(fdm, level)
             fdm["ic/alpha-rad"], fdm["ic/beta-rad"], fdm["ic/gamma-rad"] = 0.0, 0.0, gamma
             for name in _WIND:
                 fdm[name] = 0.0
@@ -215,9 +215,7 @@ class JSBSimPlant:
             wn, we = float(wind_ned[0]), float(wind_ned[1])
             fdm["ic/vw-mag-fps"] = math.hypot(wn, we) / FT
             fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(we, wn))   # the way it blows
-            c, s = math.cos(x[8]), math.sin(x[8])
-            self._set_ic(fdm, np.r_[x[0:3], V + wn * c + we * s, -wn * s + we * c, 0, 0, 0,
-                                    x[8], 0, 0, 0])
+            self._set_ic(fdm, ground_relative(level, np.array([wn, we, 0.0])))
         fdm.run_ic()
         fdm["propulsion/set-running"] = -1
         fdm["fcs/mixture-cmd-norm"] = 1.0
