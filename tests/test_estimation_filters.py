@@ -458,3 +458,58 @@ def test_a_reinitialised_track_forecasts_with_its_filter(make):
     assert tr.reinit_times and e is not None and e.accepted is True
     assert e.predictor is not None and type(e.predictor) is type(f.estimate.predictor)
     assert np.hypot(*e.mean[:2]) < 10.0
+
+
+@pytest.mark.parametrize("kind", ["ukf", "imm"])
+@pytest.mark.parametrize("pose_bias", ["states", "consider"])
+def test_a_reinitialised_track_keeps_what_it_knows_of_the_navigation_biases(kind, pose_bias):
+    """The pose biases are the aircraft's, not the target's: a re-initialisation restarts the
+    target part at the detections and keeps the bias states' mean and covariance (a reset to
+    the cue returns them to their prior)."""
+    from boresight.camera import PoseErrorModel
+    from boresight.estimation.track import Tracker
+
+    errors = PoseErrorModel.ins(pos_bias_m=1.3, att_bias_rad=0.0035, pos_tau_s=1100.0,
+                                att_tau_s=60.0)
+    meas = PixelMeasurementModel(CAM, sigma_px=0.5, pose_errors=errors, pose_bias=pose_bias)
+    cov0 = np.diag([1.0, 1.0, 0.5, 0.05])
+    f = UKF(PROC, meas, mean=[0.0, 0.0, 5.0, 0.0], cov=cov0) if kind == "ukf" \
+        else IMM(meas, mean=[0.0, 0.0, 5.0, 0.0], cov=cov0)
+    modes = [f] if kind == "ukf" else f.filters
+    nk = [m.nk for m in modes]
+    prior = modes[0].P[nk[0]:, nk[0]:].copy()
+    assert prior.shape[0] >= 4
+    tr = Tracker(f, [0.0, 0.0, 0.0, 0.0], cov0, kind)
+    det = DetectionModel(CAM, sigma_px=0.5)
+    rng = np.random.default_rng(3)
+    target = np.zeros(4)
+    bias = meas.bias_states()
+    phi, Q = np.diag(bias.phi(0.1)), bias.Q(0.1)
+    # a good track for 10 s (the bias block learns or correlates), then the target jumps 60 m
+    held = None
+    for k in range(1, 200):
+        t = 0.1 * k
+        if k >= 100:
+            target = np.array([60.0, -40.0, 0.0, 0.0])
+        held = [(m.x[n:].copy(), m.P[n:, n:].copy()) for m, n in zip(modes, nk, strict=True)]
+        d = det.detect(*orbit_pose(target, t), [target[0], target[1], 0.0], rng)
+        tr.step(t, d.z, d.pose)
+        if tr.reinit_times:
+            break
+    assert tr.reinit_times and held is not None
+    assert np.hypot(*(f.estimate.mean[:2] - target[:2])) < 10.0
+    for m, n, (xb, Pb) in zip(modes, nk, held, strict=True):
+        # the bias block as the frame's prediction left it (a Gauss-Markov step, no update;
+        # the IMM's mixing of its modes moves it by a little more)
+        sd = np.sqrt(np.diag(prior))
+        tol = 1e-6 if kind == "ukf" else 0.03
+        np.testing.assert_allclose(m.x[n:] / sd, phi @ xb / sd, rtol=0, atol=tol)
+        np.testing.assert_allclose(m.P[n:, n:] / np.outer(sd, sd),
+                                   (phi @ Pb @ phi + Q) / np.outer(sd, sd), rtol=0, atol=tol)
+        np.testing.assert_allclose(m.P[:n, n:], 0.0, atol=1e-12)
+        if pose_bias == "states":
+            assert not np.allclose(Pb, prior, rtol=0.05)    # it had learnt something to keep
+    tr.reset()
+    for m, n in zip(modes, nk, strict=True):
+        np.testing.assert_allclose(m.P[n:, n:], prior)
+        np.testing.assert_allclose(m.x[n:], 0.0)

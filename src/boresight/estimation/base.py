@@ -119,7 +119,7 @@ class Estimator(Protocol):
     def update(self, z: ArrayLike | None, pose: Pose | None) -> Estimate: ...
 
     def reset(self, mean: ArrayLike, cov: ArrayLike, t: float = 0.0,
-              t_measured: float = -math.inf) -> Estimate: ...
+              t_measured: float = -math.inf, keep_pose_bias: bool = False) -> Estimate: ...
 
 
 # --------------------------------------------------------------------------- state algebra
@@ -282,9 +282,12 @@ class KalmanEstimator:
 
         return UnscentedForecaster(self.process)
 
-    def initial_state(self, mean: ArrayLike, cov: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    def initial_state(self, mean: ArrayLike, cov: ArrayLike,
+                      keep_pose_bias: bool = False) -> tuple[FloatArray, FloatArray]:
         """The full state of a restart at a target ``(mean, cov)``: the target part lifted to
-        the process model's state (:meth:`lift`), the pose biases at their prior."""
+        the process model's state (:meth:`lift`), the pose biases at their prior -- or, with
+        ``keep_pose_bias``, at what the filter holds of them now (their mean and covariance;
+        uncorrelated with the new target part)."""
         m = np.asarray(mean, dtype=float).reshape(-1)
         P = np.asarray(cov, dtype=float).reshape(m.size, m.size)
         lift = getattr(self.process, "lift", None)
@@ -293,16 +296,20 @@ class KalmanEstimator:
                 raise ValueError(f"expected a state of length {self.nk}, got {m.size}")
             m, P = lift(m, P)
         if self.bias.m:
-            m = np.r_[m, np.zeros(self.bias.m)]
-            P = scipy.linalg.block_diag(P, self.bias.P0())
+            held = keep_pose_bias and getattr(self, "x", None) is not None
+            m = np.r_[m, self.x[self.nk:] if held else np.zeros(self.bias.m)]
+            P = scipy.linalg.block_diag(P, self.P[self.nk:, self.nk:] if held
+                                        else self.bias.P0())
         return state_add(m, 0.0), make_pd(P)
 
     def reset(self, mean: ArrayLike, cov: ArrayLike, t: float = 0.0,
-              t_measured: float = -math.inf) -> Estimate:
+              t_measured: float = -math.inf, keep_pose_bias: bool = False) -> Estimate:
         """Restart from ``(mean, cov)`` at time ``t`` and zero the counters (``t_measured``:
         when the restart point was measured; ``-inf`` for an external cue). The pose biases
-        restart at their prior."""
-        self.x, self.P = self.initial_state(mean, cov)
+        restart at their prior, or keep what the filter holds of them (``keep_pose_bias``: a
+        track re-initialisation -- the navigation errors are the aircraft's, not the
+        target's)."""
+        self.x, self.P = self.initial_state(mean, cov, keep_pose_bias)
         self._predictor = self.predictor
         self._est = self._marginal(t, t_measured=t_measured)
         self.n_accepted = self.n_rejected = self.n_invalid = 0

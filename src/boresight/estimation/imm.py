@@ -252,11 +252,12 @@ class IMM:
         return tuple(m.name for m in self.modes)
 
     def reset(self, mean: ArrayLike, cov: ArrayLike, t: float = 0.0,
-              t_measured: float = -math.inf) -> Estimate:
-        """Every mode restarts from ``(mean, cov)`` (pose biases at their prior), the mode
-        probabilities at the chain's stationary ones."""
+              t_measured: float = -math.inf, keep_pose_bias: bool = False) -> Estimate:
+        """Every mode restarts from ``(mean, cov)`` (pose biases at their prior, or kept:
+        :meth:`KalmanEstimator.reset`), the mode probabilities at the chain's stationary
+        ones."""
         for f in self.filters:
-            f.x, f.P = f.initial_state(mean, cov)
+            f.x, f.P = f.initial_state(mean, cov, keep_pose_bias)
         self.mu = self.chain.stationary()
         self.n_accepted = self.n_rejected = self.n_invalid = 0
         self._est = self._output(t, t_measured=t_measured)

@@ -104,5 +104,6 @@ class Tracker:
                        r.sigma_heading_rad**2])
         self._rejected.clear()
         self.reinit_times.append(t)
-        est = self.filter.reset(np.array([p1[0], p1[1], speed, heading]), cov, t, t_measured=t)
+        est = self.filter.reset(np.array([p1[0], p1[1], speed, heading]), cov, t, t_measured=t,
+                                keep_pose_bias=True)
         return replace(est, nis=math.nan, accepted=True, t_measured=t)   # keeps its predictor
