@@ -143,3 +143,59 @@ def test_cli_scenario_with_mixed_timestamps_is_one_line_exit_2(tmp_path):
     lines = r.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "line 6" in lines[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mixed.csv", "s.yaml"]
+
+
+# --- choosing a vessel -----------------------------------------------------------------------
+def test_vessel_summaries_measure_the_track_as_it_is_flown(tmp_path):
+    from boresight.target.ais import vessel_summaries
+
+    lat0, lon0 = 40.6, -74.05
+    dlat = 300.0 / (EARTH_RADIUS_M * math.pi / 180)      # 300 m north per minute: 5 m/s
+    rows = [(m, 0, lon0, lat0 + m * dlat, 111, "TUG") for m in range(6)]
+    rows += [(m, 30, lon0 + 0.01 * m, lat0, 222, "FERRY") for m in range(3)]
+    rows += [(m, 0, lon0, lat0, 333, "") for m in (0, 4)]              # lies still
+    p = write_ais(tmp_path, rows)
+    east_per_min = 0.01 * EARTH_RADIUS_M * math.pi / 180 * math.cos(math.radians(lat0))
+    whole = {r["mmsi"]: r for r in vessel_summaries(p)}
+    assert [r["mmsi"] for r in vessel_summaries(p)] == [222, 111, 333]   # longest first
+    assert whole[111]["distance_m"] == pytest.approx(1500.0, rel=1e-6)
+    assert whole[111]["speed_mean_mps"] == pytest.approx(5.0, rel=1e-6)
+    assert whole[111]["speed_max_mps"] == pytest.approx(5.0, rel=1e-6)
+    assert whole[111]["reports"] == 6 and whole[111]["duration_s"] == pytest.approx(300.0)
+    assert whole[111]["interval_median_s"] == whole[111]["interval_max_s"] == 60.0
+    assert whole[222]["distance_m"] == pytest.approx(2 * east_per_min, rel=1e-6)
+    assert whole[333]["distance_m"] == 0.0 and whole[333]["speed_max_mps"] == 0.0
+    first = {r["mmsi"]: r for r in vessel_summaries(p, window_s=90.0)}
+    assert first[111]["distance_m"] == pytest.approx(450.0, rel=1e-6)
+    assert first[222]["distance_m"] == pytest.approx(1.5 * east_per_min, rel=1e-6)
+    assert first[222]["speed_mean_mps"] == pytest.approx(east_per_min / 60.0, rel=1e-6)
+
+
+def test_the_vessels_command_lists_filters_and_refuses_bad_files(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    lat0, lon0 = 40.6, -74.05
+    dlat = 300.0 / (EARTH_RADIUS_M * math.pi / 180)
+    rows = [(m, 0, lon0, lat0 + m * dlat, 111, "TUG") for m in range(6)]
+    rows += [(m, 0, lon0, lat0, 333, "") for m in (0, 4)]
+    p = write_ais(tmp_path, rows)
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "boresight.cli", "vessels", *args],
+                              capture_output=True, text=True, timeout=120)
+
+    r = cli(str(p), "--window", "120", "--min-distance", "100", "--json")
+    assert r.returncode == 0, r.stderr
+    rows_out = json.loads(r.stdout)
+    assert [v["mmsi"] for v in rows_out] == [111]
+    assert rows_out[0]["distance_m"] == pytest.approx(600.0, rel=1e-6)
+    r = cli(str(p))
+    assert r.returncode == 0 and "TUG" in r.stdout and "2 vessels" in r.stdout
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n")
+    for args in ([str(bad)], [str(tmp_path / "missing.csv")], ["builtin:nowhere"],
+                 [str(p), "--window", "0"]):
+        r = cli(*args)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, (args, r.stderr)

@@ -254,6 +254,50 @@ def scenarios() -> None:
 
 
 @app.command()
+def vessels(
+    path: Annotated[str, typer.Argument(help="An AIS CSV file (US Marine Cadastre layout) or "
+                                        "builtin:ais-nyharbor.")] = "builtin:ais-nyharbor",
+    window_s: Annotated[float | None, typer.Option(
+        "--window", min=1.0, help="Distance and speeds over the first this many seconds of "
+        "each vessel's track (default: all of it).")] = None,
+    min_distance_m: Annotated[float, typer.Option(
+        "--min-distance", min=0.0, help="List only vessels that travel at least this far "
+        "[m] (over the window).")] = 0.0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")
+                       ] = False,
+) -> None:
+    """The vessels of an AIS file, to choose a target.mmsi: reports, duration, report
+    interval, distance and speeds as the recorded target would fly them."""
+    from boresight.target.ais import builtin_ais_path, vessel_summaries
+    from boresight.target.recorded import TrackFileError
+
+    try:
+        source = builtin_ais_path(path.removeprefix("builtin:")) \
+            if path.startswith("builtin:") else Path(path)
+        rows = [r for r in vessel_summaries(source, window_s)
+                if r["distance_m"] >= min_distance_m]
+    except TrackFileError as exc:
+        _fail(str(exc))
+    if as_json:
+        typer.echo(json.dumps(rows, indent=1))
+        return
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    over = f" in {window_s:g} s" if window_s is not None else ""
+    t = Table("mmsi", "name", "reports", "duration s", "interval s (median / max)",
+              f"distance m{over}", f"speed m/s{over} (mean / max)")
+    for r in rows:
+        t.add_row(str(r["mmsi"]), escape(r["name"]), str(r["reports"]), f"{r['duration_s']:.0f}",
+                  f"{r['interval_median_s']:.0f} / {r['interval_max_s']:.0f}",
+                  f"{r['distance_m']:.0f}",
+                  f"{r['speed_mean_mps']:.1f} / {r['speed_max_mps']:.1f}")
+    Console().print(t)
+    typer.echo(f"{len(rows)} vessels")
+
+
+@app.command()
 def version() -> None:
     """Print the boresight version."""
     from boresight import __version__

@@ -23,7 +23,8 @@ import numpy as np
 
 from boresight.target.recorded import RecordedTrack, TrackFileError
 
-__all__ = ["AISVessel", "read_ais", "ais_vessels", "ais_track", "builtin_ais_path"]
+__all__ = ["AISVessel", "read_ais", "ais_vessels", "ais_track", "builtin_ais_path",
+           "vessel_summaries"]
 
 EARTH_RADIUS_M = 6_371_008.8
 _REQUIRED = ("BaseDateTime", "LON", "LAT", "MMSI")
@@ -156,3 +157,29 @@ def ais_track(path: str | Path, mmsi: int | None = None, start_s: float = 0.0) -
     v = AISVessel(v.mmsi, v.name, v.t[keep], v.lat[keep], v.lon[keep])
     north, east = v.to_ned()
     return RecordedTrack(v.t - v.t[0], north, east)
+
+
+def vessel_summaries(path: str | Path, window_s: float | None = None) -> list[dict]:
+    """One row per vessel of an AIS file, as a target would fly it (:func:`ais_track` from
+    its first report): MMSI, name, reports, duration [s], median and longest report interval
+    [s], and over the first ``window_s`` seconds (the whole track if None) the distance
+    travelled [m] and the mean and largest speed [m/s] (the interpolated track sampled every
+    second). Longest distance first."""
+    rows = []
+    for v in read_ais(path).values():
+        dt = np.diff(v.t)
+        row = {"mmsi": v.mmsi, "name": v.name, "reports": int(v.t.size),
+               "duration_s": v.duration_s,
+               "interval_median_s": float(np.median(dt)) if dt.size else math.nan,
+               "interval_max_s": float(dt.max()) if dt.size else math.nan,
+               "distance_m": 0.0, "speed_mean_mps": 0.0, "speed_max_mps": 0.0}
+        if v.t.size >= 2:
+            span = v.duration_s if window_s is None else min(window_s, v.duration_s)
+            north, east = v.to_ned()
+            track = RecordedTrack(v.t - v.t[0], north, east)
+            x = np.asarray(track.states(np.arange(0.0, span + 1e-9, 1.0)).x)
+            d = float(np.sum(np.hypot(np.diff(x[0]), np.diff(x[1]))))
+            row.update(distance_m=d, speed_mean_mps=d / span if span > 0 else 0.0,
+                       speed_max_mps=float(np.max(x[2])))
+        rows.append(row)
+    return sorted(rows, key=lambda r: -r["distance_m"])
