@@ -264,6 +264,27 @@ def test_the_roll_a_start_cannot_stop_is_carried_on_in_the_model():
         -math.radians(hand), abs=math.radians(0.2))
 
 
+def test_the_roll_overshoot_ends_where_the_body_roll_rate_stops():
+    """A start rolling outward at 81 deg/s while pitching up at 52 deg/s on the last plan's
+    pitch moment (a turn-back over a fast boat, ``harbor-fleet``): the opposing roll moment
+    stops the body roll rate near -26.4 - rate^2 / (2 p_dot) = -41.4 deg by hand. Carried on
+    past that with the pitch moment held, the pitch reaches 70 deg and the Euler roll tips to
+    -144 deg -- which the planner once took for the start's overshoot and allowed the plan
+    99 deg past the limit (it flew 15 deg past it)."""
+    from boresight.planning.mpc.recovery import roll_overshoot
+
+    pl = _fine_planner()
+    x = _rolling(-26.4, -81.2)
+    x[7], x[10], x[11] = math.radians(-5.2), math.radians(51.6), math.radians(-31.7)
+    u_prev = np.array([-38.95, -24.67, -127.53, -1.73, 2.85, -1.19])
+    p = pl.tr.parameters(x, u_prev, _planner_path(pl), 8.0 / 12, 0.05, 0.0, CAM)
+    g = AircraftParams.aerosonde().gammas
+    hand = -26.4 - math.degrees(math.radians(81.2) ** 2 / (2.0 * (3.0 * g[2] + 2.0 * g[3])))
+    peak = math.degrees(roll_overshoot(pl.tr, x, p))
+    assert peak == pytest.approx(hand, abs=1.5)
+    assert abs(peak) < 43.5          # inside the tightened limit: nothing to allow
+
+
 def test_a_start_rolling_into_its_limit_is_solved_with_the_overshoot_allowed(monkeypatch):
     """From that start the NLP with the roll limit from the first sub-step is infeasible (below,
     the check that this test can fail); with the unavoidable overshoot as the start's excess

@@ -69,11 +69,11 @@ _STOP_STEP_S, _STOP_MAX_S = 0.02, 1.5
 
 
 def roll_overshoot(tr: Transcription, x0: np.ndarray, p: np.ndarray) -> float:
-    """The peak roll [rad, signed] the start ``x0`` reaches before its roll stops growing,
-    with the roll and yaw moments the plan may use (``moment_fraction`` of the envelope's) set
-    to decelerate the roll most and the forces at the last ones (``u_prev`` in ``p``), on the
-    planner's model in its steady wind; ``x0``'s own roll if it is not rolling outward within
-    20 deg of the tightened limit."""
+    """The peak roll [rad, signed] the start ``x0`` reaches before its roll stops growing or
+    its body roll rate stops, with the roll and yaw moments the plan may use
+    (``moment_fraction`` of the envelope's) set to decelerate the roll most and the forces at
+    the last ones (``u_prev`` in ``p``), on the planner's model in its steady wind; ``x0``'s
+    own roll if it is not rolling outward within 20 deg of the tightened limit."""
     x = np.asarray(x0, dtype=float)
     phi = float(x[6])
     rate = float(np.asarray(euler_rates(x[6], x[7], x[9], x[10], x[11])).ravel()[0])  # eq. 3
@@ -87,12 +87,17 @@ def roll_overshoot(tr: Transcription, x0: np.ndarray, p: np.ndarray) -> float:
     u[3] = -math.copysign(f * tr.env.l_max, rate * g3)
     u[5] = -math.copysign(f * tr.env.n_max, rate * g4) if g4 != 0.0 else u[5]
     wind = np.asarray([p[INDEX["wind_n"]], p[INDEX["wind_e"]], p[INDEX["wind_d"]]], float)
-    peak = float(phi)
+    peak, p0 = float(phi), float(x[9])
     for _ in range(int(_STOP_MAX_S / _STOP_STEP_S)):
         x = np.asarray(tr.step(x, u, _STOP_STEP_S, wind), dtype=float).ravel()
         if abs(x[6]) <= abs(peak):
             break
         peak = float(x[6])
+        if x[9] * p0 <= 0.0:
+            # the body roll rate has stopped: what the roll does after it is the pitch and
+            # yaw held open loop (a pitch rate at a steep bank tips the Euler roll on), not
+            # the start's roll
+            break
     return peak
 
 
