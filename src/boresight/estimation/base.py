@@ -181,15 +181,25 @@ def canonical_speed(x: FloatArray, P: FloatArray, nk: int = STATE_DIM
 
 
 def make_pd(P: ArrayLike, floor: float = 1e-12) -> FloatArray:
-    """Symmetrise ``P`` and, only if needed, lift eigenvalues below ``floor`` up to it."""
+    """Symmetrise ``P`` and, only if needed (its Cholesky factorisation fails: LAPACK
+    ``dpotrf`` called directly, as often as a filter runs), lift eigenvalues below ``floor``
+    up to it."""
     P = np.asarray(P, dtype=float)
     P = 0.5 * (P + P.T)
-    try:
-        np.linalg.cholesky(P)
+    if scipy.linalg.lapack.dpotrf(P, lower=1, clean=0, overwrite_a=0)[1] == 0:
         return P
-    except np.linalg.LinAlgError:
-        w, V = np.linalg.eigh(P)
-        return (V * np.maximum(w, floor)) @ V.T
+    w, V = np.linalg.eigh(P)
+    return (V * np.maximum(w, floor)) @ V.T
+
+
+def block_diag2(A: ArrayLike, B: ArrayLike) -> FloatArray:
+    """``scipy.linalg.block_diag(A, B)`` of two square blocks (the same array, without its
+    generality's cost: a filter builds one every frame)."""
+    A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_2d(np.asarray(B, dtype=float))
+    n = A.shape[0]
+    out = np.zeros((n + B.shape[0], n + B.shape[0]))
+    out[:n, :n], out[n:, n:] = A, B
+    return out
 
 
 def chi2_ppf(probability: Any, dof: float) -> Any:
@@ -298,8 +308,7 @@ class KalmanEstimator:
         if self.bias.m:
             held = keep_pose_bias and getattr(self, "x", None) is not None
             m = np.r_[m, self.x[self.nk:] if held else np.zeros(self.bias.m)]
-            P = scipy.linalg.block_diag(P, self.P[self.nk:, self.nk:] if held
-                                        else self.bias.P0())
+            P = block_diag2(P, self.P[self.nk:, self.nk:] if held else self.bias.P0())
         return state_add(m, 0.0), make_pd(P)
 
     def reset(self, mean: ArrayLike, cov: ArrayLike, t: float = 0.0,
@@ -386,7 +395,7 @@ class KalmanEstimator:
     def Q_full(self, x: FloatArray, dt: float) -> FloatArray:
         """Process noise of the full state over ``dt``."""
         Q = self.process.Q(x[:self.nk], dt)
-        return scipy.linalg.block_diag(Q, self.bias.Q(dt)) if self.bias.m else Q
+        return block_diag2(Q, self.bias.Q(dt)) if self.bias.m else Q
 
     # -- hooks ----------------------------------------------------------------------------
     def _predict(self, mean: FloatArray, cov: FloatArray, dt: float

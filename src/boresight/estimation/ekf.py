@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from boresight.estimation.base import (
@@ -21,6 +20,7 @@ from boresight.estimation.base import (
     KalmanEstimator,
     Pose,
     _Innovation,
+    block_diag2,
 )
 from boresight.estimation.models import PixelMeasurementModel, ProcessModel
 
@@ -64,7 +64,7 @@ class EKF(KalmanEstimator):
         kin = mean[:nk]
         F = p.F(kin, dt) if self.jacobians == "analytic" else p.F_casadi(kin, dt)
         if self.bias.m:
-            F = scipy.linalg.block_diag(F, np.diag(self.bias.phi(dt)))
+            F = block_diag2(F, np.diag(self.bias.phi(dt)))
         return self.f_full(mean, dt), F @ cov @ F.T + self.Q_full(mean, dt)
 
     def _innovation(self, mean: FloatArray, cov: FloatArray, pose: Pose) -> _Innovation | None:

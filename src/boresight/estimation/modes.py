@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from boresight.estimation.base import STATE_DIM, FloatArray
+from boresight.estimation.base import STATE_DIM, FloatArray, block_diag2
 from boresight.estimation.models import ProcessModel
 from boresight.target.model import predict_constant_velocity, target_derivative
 
@@ -60,8 +60,7 @@ def _lift(mean: ArrayLike, cov: ArrayLike, sigma_kappa: float, sigma_accel: floa
           ) -> tuple[FloatArray, FloatArray]:
     """A 4-state ``(mean, cov)`` with curvature and acceleration appended at 0."""
     m = np.r_[np.asarray(mean, dtype=float).reshape(STATE_DIM), 0.0, 0.0]
-    return m, scipy.linalg.block_diag(np.asarray(cov, dtype=float),
-                                      np.diag([sigma_kappa ** 2, sigma_accel ** 2]))
+    return m, block_diag2(cov, np.diag([sigma_kappa ** 2, sigma_accel ** 2]))
 
 
 @dataclass(frozen=True)
@@ -87,8 +86,7 @@ class ConstantVelocityMode:
         x = np.asarray(x, dtype=float)
         q_turn = self.q_curvature * float(x[2]) ** 2
         Q4 = ProcessModel(self.q_accel, q_turn).Q(x[:STATE_DIM], dt)
-        return scipy.linalg.block_diag(Q4, np.diag([self.sigma_kappa ** 2,
-                                                    self.sigma_accel ** 2]))
+        return block_diag2(Q4, np.diag([self.sigma_kappa ** 2, self.sigma_accel ** 2]))
 
     def lift(self, mean: ArrayLike, cov: ArrayLike) -> tuple[FloatArray, FloatArray]:
         return _lift(mean, cov, self.sigma_kappa, self.sigma_accel)
