@@ -261,8 +261,8 @@ def vessels(
         "--window", min=1.0, help="Distance and speeds over the first this many seconds of "
         "each vessel's track (default: all of it).")] = None,
     min_distance_m: Annotated[float, typer.Option(
-        "--min-distance", min=0.0, help="List only vessels that travel at least this far "
-        "[m] (over the window).")] = 0.0,
+        "--min-distance", min=0.0, help="List only vessels that travel at least this many "
+        "metres (over the window).")] = 0.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")
                        ] = False,
 ) -> None:
