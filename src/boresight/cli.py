@@ -147,8 +147,9 @@ def estimators(
                                 "true target, the reference for time in view).")
     ] = "ekf,ukf,imm",
 ) -> None:
-    """The filters on the same scenario, sensing and noise draws over N seeds (paper Table 1),
-    with per-step NEES consistency."""
+    """Compare the filters over N seeds (paper Table 1), with per-step NEES consistency.
+
+    Every filter runs on the same scenario, sensing and noise draws."""
     from boresight.config import ScenarioError, load_scenario
     from boresight.studies.estimators import FILTER_KINDS
 
@@ -266,8 +267,10 @@ def vessels(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")
                        ] = False,
 ) -> None:
-    """The vessels of an AIS file, to choose a target.mmsi: reports, duration, report
-    interval, distance and speeds as the recorded target would fly them."""
+    """List the vessels of an AIS file, to choose a target.mmsi.
+
+    Reports, duration, report interval, distance and speeds as the recorded target would fly
+    them."""
     from boresight.target.ais import builtin_ais_path, vessel_summaries
     from boresight.target.recorded import TrackFileError
 

@@ -127,8 +127,10 @@ def fly(
              "the link was interrupted, i.e. the autopilot's failsafe took it out; a pilot's "
              "switch on a working link stands), always, or never.")] = "auto",
 ) -> None:
-    """The on-board side: connect to an autopilot, plan on its state and the camera's
-    detections, stream SET_ATTITUDE_TARGET; write a flight log."""
+    """The on-board side: plan on an autopilot's state, stream SET_ATTITUDE_TARGET.
+
+    Connects to the autopilot, plans on its state and the camera's detections and writes a
+    flight log."""
     if autopilot not in ("auto", "px4", "ardupilot"):
         _fail(f"--autopilot must be auto, px4 or ardupilot, got {autopilot!r}")
     if reengage not in ("auto", "always", "never"):
@@ -207,8 +209,10 @@ def vehicle(
     as_json: Annotated[bool, typer.Option(
         "--json", help="Print only the metrics object (JSON) on stdout.")] = False,
 ) -> None:
-    """A simulated vehicle: the scenario's world, in real time (or --rate times it), behind a
-    MAVLink link; it flies the setpoints it is sent and writes the run folder at the end."""
+    """A simulated vehicle behind a MAVLink link: the scenario's world in real time.
+
+    It runs at real time (or --rate times it), flies the setpoints it is sent and writes the
+    run folder at the end."""
     if autopilot not in ("px4", "ardupilot"):
         _fail(f"--autopilot must be px4 or ardupilot, got {autopilot!r}")
     from boresight.link.faults import LinkFaults, parse_window

@@ -52,8 +52,10 @@ def sweep(
         "--dry-run", help="List the cases (and any stored status) without running them.")
     ] = False,
 ) -> None:
-    """Run a study: every case of its grid x seeds, recorded case by case; then the summary
-    (summary.csv, summary.parquet with pyarrow) and the study's figures."""
+    """Run a study: every case of its grid x seeds, then the summary and figures.
+
+    Cases are recorded one by one; the summary is summary.csv (and summary.parquet with
+    pyarrow)."""
     from boresight.studies.cases import expand_cases
     from boresight.studies.spec import StudyError, load_study
 
