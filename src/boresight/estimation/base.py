@@ -13,29 +13,27 @@ angle and is kept in ``(-pi, pi]``.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import gammaincinv
 
 from boresight.camera import Pose
+from boresight.estimation.linalg import MEAS_DIM, block_diag2, chi2_ppf, gate_threshold, make_pd
 from boresight.target.model import wrap_angle
 from boresight.target.state import TargetState
 
 __all__ = [
     "STATE_DIM", "MEAS_DIM", "HEADING", "Pose", "Estimate", "Estimator", "KalmanEstimator",
     "residual_x", "state_add", "state_mean", "make_pd", "gate_threshold", "canonical_speed",
+    "block_diag2", "chi2_ppf",
 ]
 
 FloatArray = NDArray[np.float64]
 
 STATE_DIM = 4  #: (pn, pe, v, psi)
-MEAS_DIM = 2  #: pixel (u, v)
 HEADING = 3  #: index of the heading angle psi in the state
 
 
@@ -178,44 +176,6 @@ def canonical_speed(x: FloatArray, P: FloatArray, nk: int = STATE_DIM
     y = x * sign
     y[HEADING] = wrap_angle(y[HEADING] + math.pi)
     return y, P * np.outer(sign, sign)
-
-
-def make_pd(P: ArrayLike, floor: float = 1e-12) -> FloatArray:
-    """Symmetrise ``P`` and, only if needed (its Cholesky factorisation fails: LAPACK
-    ``dpotrf`` called directly, as often as a filter runs), lift eigenvalues below ``floor``
-    up to it."""
-    P = np.asarray(P, dtype=float)
-    P = 0.5 * (P + P.T)
-    if scipy.linalg.lapack.dpotrf(P, lower=1, clean=0, overwrite_a=0)[1] == 0:
-        return P
-    w, V = np.linalg.eigh(P)
-    return (V * np.maximum(w, floor)) @ V.T
-
-
-def block_diag2(A: ArrayLike, B: ArrayLike) -> FloatArray:
-    """``scipy.linalg.block_diag(A, B)`` of two square blocks (the same array, without its
-    generality's cost: a filter builds one every frame)."""
-    A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_2d(np.asarray(B, dtype=float))
-    n = A.shape[0]
-    out = np.zeros((n + B.shape[0], n + B.shape[0]))
-    out[:n, :n], out[n:, n:] = A, B
-    return out
-
-
-def chi2_ppf(probability: Any, dof: float) -> Any:
-    """The chi-square quantile, ``scipy.stats.chi2.ppf(probability, dof)`` -- the same
-    function (``2 gammaincinv(dof / 2, p)``), without importing ``scipy.stats`` (~1 s)."""
-    return 2.0 * gammaincinv(dof / 2.0, probability)
-
-
-@functools.lru_cache(maxsize=64)
-def gate_threshold(probability: float | None, dof: int = MEAS_DIM) -> float:
-    """Chi-square NIS gate: ``chi2.ppf(probability, dof)``; ``inf`` (no gating) for None/1."""
-    if probability is None or probability >= 1.0:
-        return math.inf
-    if not 0.0 < probability < 1.0:
-        raise ValueError(f"gate probability must be in (0, 1], got {probability!r}")
-    return float(chi2_ppf(probability, dof))
 
 
 @dataclass
