@@ -388,6 +388,36 @@ def test_a_slow_target_sharpens_the_reward(parts):
     assert [planner.typical_speed(float(t), 0.3) for t in range(3)] == [0.3, 0.3, 0.3]
 
 
+def test_a_target_the_wind_carries_is_a_slow_one(parts):
+    """The aircraft turns in the air mass: what sets the slow target's reward is the target's
+    speed through the air. 5 m/s north with 5 m/s of wind behind it stands still in the air
+    (tau_slow); against the wind it moves at 10 m/s; wind-blind (None), its ground speed."""
+    from boresight.planning.mpc.recapture import speed_through_air
+
+    north, east = np.array([5.0, 0.0, 0.0]), np.array([0.0, 5.0, 0.0])
+    assert speed_through_air(5.0, 0.0, north) == pytest.approx(0.0, abs=1e-12)
+    assert speed_through_air(5.0, 0.0, -north) == pytest.approx(10.0)
+    assert speed_through_air(5.0, 0.0, east) == pytest.approx(math.hypot(5.0, 5.0))
+    assert speed_through_air(5.0, math.pi / 2, east) == pytest.approx(0.0, abs=1e-12)
+    assert speed_through_air(5.0, 0.0, None) == 5.0
+    x0 = initial_state(north=-60.0, east=0.0, altitude=150.0, airspeed=18.0, heading=0.0)
+    target = Straight(0.0, 0.0, 5.0, 0.0).state(0.0)
+    for wind, tau in ((None, FAST.reward.tau), (north, FAST.reward.tau_slow),
+                      (-north, FAST.reward.tau)):
+        planner = _planner(parts)
+        build, seen = planner.tr.parameters, []
+
+        def spy(*args, _build=build, _seen=seen, **kwargs):
+            _seen.append(args[4])                # tau at the horizon's start
+            return _build(*args, **kwargs)
+
+        planner.tr.parameters = spy
+        planner.plan(0.0, x0, target, wind=wind)
+        planner.plan(1.0, planner._prev_plan.predicted_states[1].copy(),
+                     Straight(0.0, 0.0, 5.0, 0.0).state(1.0), wind=wind)
+        assert tau in seen and set(seen) <= {tau, FAST.reward.tau_cold}, (wind, seen)
+
+
 def test_tau_grows_with_estimate_uncertainty(parts):
     """The widening follows the filter's own predicted spread: it scales with the factor, with
     the standard deviations of speed and heading (times the speed), and inversely with height;

@@ -44,6 +44,7 @@ from boresight.planning.mpc.recapture import (
     is_lost,
     node_targets,
     oracle_targets,
+    speed_through_air,
 )
 from boresight.planning.mpc.receding import (
     Candidate,
@@ -129,7 +130,8 @@ class MPCPlanner:
         if self._flown is not None:   # the control the aircraft flies now
             self._u_last = np.asarray(self._flown.control(t - 1e-6, x0), dtype=float)
         self._iters, self._status = 0, "no solve"
-        self._speed = self.typical_speed(t, float(target.speed))
+        self._speed = self.typical_speed(t, speed_through_air(float(target.speed),
+                                                              float(target.heading), self._wind))
         try:
             flown, info = self._replan(t, dt, x0, target, estimate, seen, lost)
         except Exception as exc:  # noqa: BLE001 - a planner must never raise

@@ -134,10 +134,21 @@ def tau_from_uncertainty(k: float, fov: float, height_m: float,
     return k * math.sin(fov / 2.0) * rate / max(height_m, 10.0)
 
 
+def speed_through_air(speed: float, heading: float, wind: np.ndarray | None) -> float:
+    """The target's horizontal speed relative to the air mass (its ground speed in still air):
+    the aircraft turns in the air mass, so a target carried along by the wind is, for the
+    turn-backs, a slow one -- 5 m/s with a 5-m/s wind behind it is a target standing still."""
+    if wind is None:
+        return float(speed)
+    return math.hypot(speed * math.cos(heading) - float(wind[0]),
+                      speed * math.sin(heading) - float(wind[1]))
+
+
 class TypicalSpeed:
     """The target's speed now or its low-pass over ``window_s``, whichever is larger: what sets
     a slow target's sharper reward (``RewardSettings.tau_at``) -- a target that only pauses, as
-    a car at a junction, keeps the moving target's. Called once per replan."""
+    a car at a junction, keeps the moving target's. Called once per replan with the target's
+    speed through the air (:func:`speed_through_air`)."""
 
     def __init__(self, window_s: float) -> None:
         self.window_s, self.avg, self.t = window_s, None, -math.inf
