@@ -93,10 +93,11 @@ def roll_overshoot(tr: Transcription, x0: np.ndarray, p: np.ndarray) -> float:
         if abs(x[6]) <= abs(peak):
             break
         peak = float(x[6])
-        if x[9] * p0 <= 0.0:
+        if abs(p0) >= _ROLL_RATE_MIN and x[9] * p0 <= 0.0:
             # the body roll rate has stopped: what the roll does after it is the pitch and
             # yaw held open loop (a pitch rate at a steep bank tips the Euler roll on), not
-            # the start's roll
+            # the start's roll (a roll the yaw rate drives at a pitch, with hardly any body
+            # roll rate, is carried on until it stops growing)
             break
     return peak
 

@@ -3,8 +3,9 @@
 # 'boresight[ais]') that travels at least 200 m in its first 200 s -- tugs, ferries, police and
 # fire boats, pleasure craft at 1-18 m/s, each followed from the start of its own track by the
 # ops-harbor aircraft (150 m behind and 60 m to the side of the vessel's first report, 120 m,
-# 22 m/s), the MPC on the IMM's estimate or on the UKF's. The list was drawn once by that rule
-# (README, "Real targets: AIS ship tracks"), longest distance first.
+# 22 m/s), the MPC on the IMM's estimate or on the UKF's. The list is that rule's, longest
+# distance first: boresight vessels --window 200 --min-distance 200 (README, "Real targets:
+# AIS ship tracks").
 name: harbor-fleet
 description: "57 real vessels (AIS, 1-18 m/s), 120-m ceiling, MPC on the IMM and on the UKF, 200 s each"
 base: ops-harbor
