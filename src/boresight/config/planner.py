@@ -94,7 +94,8 @@ class MPCSpec(Spec):
                                    "and heading uncertainty), times this factor; 0 plans on the "
                                    "mean alone.")
     tau_slow: float = Field(default(RewardSettings, "tau_slow"), gt=0, le=1, description="The "
-                            "sharpness tau for a slow target (predicted ground speed up to "
+                            "sharpness tau for a slow target (its speed through the air -- the "
+                            "ground speed less the planner's wind -- up to "
                             "slow_speeds_mps[0]); tau from slow_speeds_mps[1] on, linear "
                             "between. Set it to tau for one sharpness at every speed.")
     slow_speeds_mps: tuple[float, float] = Field(default(RewardSettings, "slow_speeds"),

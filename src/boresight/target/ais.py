@@ -51,6 +51,11 @@ class AISVessel:
         east = (self.lon - self.lon[0]) * k * math.cos(math.radians(self.lat[0]))
         return north, east
 
+    def track(self) -> RecordedTrack:
+        """The reports as a :class:`RecordedTrack` from the origin, time 0 = the first one."""
+        north, east = self.to_ned()
+        return RecordedTrack(self.t - self.t[0], north, east)
+
     @property
     def path_length_m(self) -> float:
         n, e = self.to_ned()
@@ -154,9 +159,7 @@ def ais_track(path: str | Path, mmsi: int | None = None, start_s: float = 0.0) -
     if keep.sum() < 2:
         raise TrackFileError(f"{path}: MMSI {v.mmsi} has fewer than 2 reports after "
                              f"start_s = {start_s}")
-    v = AISVessel(v.mmsi, v.name, v.t[keep], v.lat[keep], v.lon[keep])
-    north, east = v.to_ned()
-    return RecordedTrack(v.t - v.t[0], north, east)
+    return AISVessel(v.mmsi, v.name, v.t[keep], v.lat[keep], v.lon[keep]).track()
 
 
 def vessel_summaries(path: str | Path, window_s: float | None = None) -> list[dict]:
@@ -175,9 +178,7 @@ def vessel_summaries(path: str | Path, window_s: float | None = None) -> list[di
                "distance_m": 0.0, "speed_mean_mps": 0.0, "speed_max_mps": 0.0}
         if v.t.size >= 2:
             span = v.duration_s if window_s is None else min(window_s, v.duration_s)
-            north, east = v.to_ned()
-            track = RecordedTrack(v.t - v.t[0], north, east)
-            x = np.asarray(track.states(np.arange(0.0, span + 1e-9, 1.0)).x)
+            x = np.asarray(v.track().states(np.arange(0.0, span + 1e-9, 1.0)).x)
             d = float(np.sum(np.hypot(np.diff(x[0]), np.diff(x[1]))))
             row.update(distance_m=d, speed_mean_mps=d / span if span > 0 else 0.0,
                        speed_max_mps=float(np.max(x[2])))

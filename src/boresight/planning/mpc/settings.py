@@ -73,14 +73,15 @@ class RewardSettings:
     tau_uncertainty : with a filter's estimate, tau also grows with the predicted spread of the
         target: ``tau_uncertainty * sin(mu/2) * sqrt((v s_psi)^2 + s_v^2) / h`` per second, so
         the plan does not ride the edge of the view where an estimation error loses the target.
-    tau_slow, slow_speeds, speed_window_s : a slow target's sharpness: at a ground speed up
-        to ``slow_speeds[0]`` [m/s] the warm solves' tau is ``tau_slow``, from
-        ``slow_speeds[1]`` on ``tau``, linear between; the speed is the target's now or its
-        low-pass over ``speed_window_s``, whichever is larger, so a target that only pauses
-        keeps the moving target's tau. An aircraft that cannot stay over a still target keeps
-        it longest on chords along the edge of the view with short turns; a smooth edge makes
-        the plan pass over it and turn back far out (README, "Operating conditions": a still
-        target under the 120-m ceiling 0.693 -> 0.866 in view over 12 starts).
+    tau_slow, slow_speeds, speed_window_s : a slow target's sharpness: at a speed through the
+        air (the ground speed less the planner's wind) up to ``slow_speeds[0]`` [m/s] the warm
+        solves' tau is ``tau_slow``, from ``slow_speeds[1]`` on ``tau``, linear between; the
+        speed is the target's now or its low-pass over ``speed_window_s``, whichever is larger,
+        so a target that only pauses keeps the moving target's tau. An aircraft that cannot
+        stay over a still target keeps it longest on chords along the edge of the view with
+        short turns; a smooth edge makes the plan pass over it and turn back far out
+        (README, "Operating conditions": a still target under the 120-m ceiling 0.693 ->
+        0.866 in view over 12 starts).
     """
 
     tau: float = 0.02
