@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from boresight._native import NativeFunction, native
+from boresight._native import NativeFunction, compile_library, isa_flags, native
 from boresight.aircraft import AircraftParams, rk4_step
 from boresight.plant.rigid_body import RigidBodyPlant
 
@@ -39,6 +39,31 @@ def test_native_step_is_bit_identical_to_the_virtual_machine():
         got = nf(x, u)
         assert got.shape == (12, 1)
         assert np.array_equal(got.reshape(12), want)
+
+
+def test_the_instruction_set_flags_only_re_encode_the_same_arithmetic(monkeypatch, tmp_path):
+    """What every compile adds on this machine (AVX2 / AVX encodings) computes the virtual
+    machine's numbers to the bit, as the plain x86-64 code does: checked on the Hessian of the
+    RK4 step's Lagrangian (the kind of function the MPC's solver spends its time in), compiled
+    at ``-O2`` without ``-ffp-contract=off`` -- where ``-mfma`` would fuse (and this fail)."""
+    monkeypatch.delenv("BORESIGHT_ISA_FLAGS", raising=False)
+    machine = isa_flags()
+    assert "fma" not in machine and "native" not in machine and "fast" not in machine
+    params = AircraftParams.aerosonde()
+    x, u, lam = ca.SX.sym("x", 12), ca.SX.sym("u", 6), ca.SX.sym("lam", 12)
+    hess = ca.hessian(ca.dot(lam, rk4_step(x, u, params, 0.3)), ca.vertcat(x, u))[0]
+    f = ca.Function("test_step_hess", [x, u, lam], [ca.densify(hess)])
+    cases = _random_states(np.random.default_rng(2), 100)
+    lams = np.random.default_rng(3).normal(size=(len(cases), 12))
+    want = [np.asarray(f(x0, u0, lm)) for (x0, u0), lm in zip(cases, lams, strict=True)]
+    monkeypatch.setenv("BORESIGHT_CACHE_DIR", str(tmp_path))
+    for flags in dict.fromkeys(("", machine)):
+        monkeypatch.setenv("BORESIGHT_ISA_FLAGS", flags)
+        (so,), _ = compile_library([f], "-O2")
+        nf = NativeFunction(f.name(), so)
+        for (x0, u0), lm, w in zip(cases, lams, want, strict=True):
+            assert np.array_equal(nf(x0, u0, lm), w), flags
+    assert len(list(tmp_path.glob("test_step_hess_*.so"))) == len(dict.fromkeys(("", machine)))
 
 
 def test_matrix_outputs_keep_their_shape_and_column_order():

@@ -23,7 +23,7 @@ from typing import Any, TypeVar
 import casadi as ca
 import numpy as np
 
-from boresight._native import NativeFunction, cache_dir, compile_library, compiler
+from boresight._native import NativeFunction, cache_dir, compile_library, compiler, isa_flags
 
 __all__ = ["scatter", "cache_dir", "compile_functions", "compile_cached", "built_once",
            "compiler_key", "source_key"]
@@ -110,12 +110,13 @@ def compile_cached(shape: Hashable, make: Callable[[], list[ca.Function]], flags
                    on_build: Callable[[str], None] | None = None,
                    native_calls: int = 0) -> tuple[list[Any], bool, str | None]:
     """:func:`compile_functions` of ``make()``, unless a manifest of this ``shape`` (with
-    :func:`source_key`, CasADi's version, ``flags`` and the compiler) lists libraries that are
+    :func:`source_key`, CasADi's version, ``flags``, :func:`~boresight._native.isa_flags` and
+    the compiler) lists libraries that are
     all in the cache: then they are loaded as they are, and ``make`` is not called. A build
     that compiled writes the manifest (atomically); one that fell back to the virtual machine
     does not."""
-    key = hashlib.sha1(repr((shape, source_key(), ca.__version__, flags, compiler()))
-                       .encode()).hexdigest()[:16]
+    key = hashlib.sha1(repr((shape, source_key(), ca.__version__, flags, isa_flags(),
+                             compiler())).encode()).hexdigest()[:16]
     manifest = cache_dir() / f"manifest_{key}.json"
     try:
         entries = [(str(n), Path(so)) for n, so in json.loads(manifest.read_text())]
