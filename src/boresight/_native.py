@@ -9,9 +9,10 @@ does both and falls back to the CasADi function itself when no compiler is avail
 
 Every compile adds :func:`isa_flags`: on an x86-64 processor with AVX2 (or AVX) the same scalar
 double-precision operations in their VEX encoding. No fused multiply-add is allowed (that needs
-``-mfma``), so the numbers are the same to the bit; the code runs 1.3-1.8 times faster, most of
-all beside the AVX code of the BLAS and the solver, where legacy SSE instructions stall on the
-upper halves of the vector registers.
+``-mfma``), so the numbers are the same to the bit. Timed alone the code is hardly faster; in a
+run, beside the AVX code of the BLAS and the solver, the MPC's function evaluations take 1.3-1.6
+times less time (consistent with legacy SSE instructions paying for the vector registers' upper
+halves that code leaves set).
 """
 
 from __future__ import annotations
