@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 import os
-import platform
 import sys
 from pathlib import Path
 
@@ -85,6 +84,7 @@ def main(argv: list[str] | None = None) -> int:
                     default=Path(__file__).parent / "results" / "loaded.json")
     a = ap.parse_args(argv)
     from boresight import __version__
+    from boresight._native import machine_info
     from boresight.io import write_json_atomic
 
     runs, summary = [], {}
@@ -110,8 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         runs += pair
     write_json_atomic(a.out, {
         "benchmark": "loaded", "boresight_version": __version__,
-        "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
-                    "python": sys.version.split()[0]},
+        "machine": machine_info(),
         "core": a.core, "overrides": a.overrides, "summary": summary, "runs": runs})
     print(f"wrote {a.out}")
     return 0

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
-import sys
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -30,6 +28,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from boresight import __version__  # noqa: E402
+from boresight._native import machine_info  # noqa: E402
 from boresight.io import write_json_atomic  # noqa: E402
 from boresight.pipeline import run_scenario  # noqa: E402
 
@@ -108,8 +107,7 @@ def main() -> int:
                   f"  deadline {r['deadline_hits']}  excess {r['largest_excess']}", flush=True)
     write_json_atomic(a.out, {
         "benchmark": "planner", "boresight_version": __version__,
-        "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
-                    "processor": platform.processor(), "python": sys.version.split()[0]},
+        "machine": machine_info(),
         "single_thread": True, "estimator": a.estimator, "overrides": a.set, "results": rows,
         **({"means": seed_means(rows)} if a.seeds > 0 else {})})
     print(f"wrote {a.out}")

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import sys
 import tempfile
 import time
@@ -84,6 +83,7 @@ def one(name: str, figures: bool, overrides: list[str] | None = None) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     from boresight import __version__
+    from boresight._native import machine_info
     from boresight.io import write_json_atomic
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -117,8 +117,7 @@ def main(argv: list[str] | None = None) -> int:
               + ", ".join(f"{k} {v:.2f}" for k, v in s["planner_ipopt_s_median"].items()),
               flush=True)
     write_json_atomic(a.out, {"benchmark": "run_wall", "boresight_version": __version__,
-                              "machine": {"cpu_count": os.cpu_count(),
-                                          "platform": platform.platform(),
+                              "machine": {**machine_info(),
                                           "load_1min": os.getloadavg()[0]},
                               "single_thread": True, "overrides": a.overrides, "summary": summary,
                               "runs": rows})

@@ -14,15 +14,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from boresight._native import machine_info
 from boresight.studies import LocalPool, expand_cases, read_result, run_sweep
 from boresight.studies.dask_local import local_dask_cluster
 from boresight.studies.runner import DaskExecutor
@@ -74,8 +72,7 @@ def main() -> None:
     local1, local2, dask = runs
     result = {
         "benchmark": "sweep",
-        "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
-                    "python": sys.version.split()[0]},
+        "machine": machine_info(),
         "study": {"base": study.base, "cases": local1["cases"], "duration_s": args.duration},
         "runs": runs,
         "speedup_1_to_2_workers": local1["wall_s"] / local2["wall_s"],

@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
-import platform
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -84,6 +83,7 @@ def one(case: tuple[str, str, float, float, str, str, bool]) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     from boresight import __version__
+    from boresight._native import machine_info
     from boresight.io import write_json_atomic
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -110,8 +110,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['fraction_in_view']:.3f} failures {r['failures']}", flush=True)
     write_json_atomic(a.out, {"benchmark": "wind", "boresight_version": __version__,
                               "overrides": a.overrides,
-                              "machine": {"cpu_count": os.cpu_count(),
-                                          "platform": platform.platform()},
+                              "machine": machine_info(),
                               "results": rows})
     print(f"wrote {a.out}")
     return 0

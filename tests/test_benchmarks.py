@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from boresight._native import isa_flags
+
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
@@ -61,7 +63,9 @@ def test_run_wall_splits_a_run_into_its_parts(tmp_path):
     out = tmp_path / "wall.json"
     assert _load("run_wall").main(["--scenarios", "paper-sine", "--repeat", "1",
                                    "--set", "duration_s=4", "--out", str(out)]) == 0
-    s = json.loads(out.read_text())["summary"]["paper-sine"]
+    doc = json.loads(out.read_text())
+    s = doc["summary"]["paper-sine"]
+    assert doc["machine"]["isa_flags"] == isa_flags() and doc["machine"]["compiler"]
     parts = s["parts_s_median"]
     assert set(parts) == {"planner", "plant", "filter", "sensing", "loop"}
     assert all(v >= 0.0 for v in parts.values()) and parts["planner"] > 0.0

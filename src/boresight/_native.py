@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["cache_dir", "compiler", "compile_library", "NativeFunction", "native", "EXACT_FLAGS",
-           "isa_flags"]
+           "isa_flags", "machine_info"]
 
 #: compiler flags that keep the virtual machine's arithmetic exactly
 EXACT_FLAGS = "-O2 -ffp-contract=off"
@@ -58,6 +58,15 @@ def isa_flags() -> str:
                 cpu = []
             _ISA = "-mavx2" if "avx2" in cpu else "-mavx" if "avx" in cpu else ""
     return _ISA
+
+
+def machine_info() -> dict[str, Any]:
+    """What a benchmark's figures depend on besides the code: cores, platform, processor,
+    Python, and the compiler and instruction-set flags the compiled functions were built with."""
+    import sys
+    return {"cpu_count": os.cpu_count(), "platform": platform.platform(),
+            "processor": platform.processor(), "python": sys.version.split()[0],
+            "compiler": compiler(), "isa_flags": isa_flags()}
 
 
 def compiler() -> str:
