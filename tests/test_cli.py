@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from boresight.config import load_scenario
@@ -28,8 +29,9 @@ def test_run_writes_complete_run_folder(tmp_path):
             "ground_distance.png"} <= names
     m = json.loads((out / "metrics.json").read_text())
     for key in ["scenario", "duration_s", "fraction_in_view", "replan", "ground_distance_m",
-                "envelope_violations", "boresight_version"]:
+                "envelope_violations", "boresight_version", "environment"]:
         assert key in m
+    assert m["environment"]["numpy"] == np.__version__ and m["environment"]["casadi"]
     assert set(m["replan"]) >= {"count", "median_ms", "p95_ms", "max_ms", "failures"}
     assert m["duration_s"] == pytest.approx(20.0)
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")

@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["cache_dir", "compiler", "compile_library", "NativeFunction", "native", "EXACT_FLAGS",
-           "isa_flags", "machine_info"]
+           "isa_flags", "machine_info", "software_versions"]
 
 #: compiler flags that keep the virtual machine's arithmetic exactly
 EXACT_FLAGS = "-O2 -ffp-contract=off"
@@ -60,13 +60,20 @@ def isa_flags() -> str:
     return _ISA
 
 
+def software_versions() -> dict[str, str]:
+    """What a run's numbers depend on besides boresight's own version: Python, numpy, SciPy,
+    CasADi and the instruction-set flags of the compiled code. A new numpy or SciPy may move a
+    chaotic flight in its last bits, so a figure is reproduced to the bit only with these."""
+    import scipy
+    return {"python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "casadi": ca.__version__, "isa_flags": isa_flags()}
+
+
 def machine_info() -> dict[str, Any]:
-    """What a benchmark's figures depend on besides the code: cores, platform, processor,
-    Python, and the compiler and instruction-set flags the compiled functions were built with."""
-    import sys
+    """What a benchmark's figures depend on besides the code: cores, platform, processor, the
+    compiler and :func:`software_versions`."""
     return {"cpu_count": os.cpu_count(), "platform": platform.platform(),
-            "processor": platform.processor(), "python": sys.version.split()[0],
-            "compiler": compiler(), "isa_flags": isa_flags()}
+            "processor": platform.processor(), "compiler": compiler(), **software_versions()}
 
 
 def compiler() -> str:

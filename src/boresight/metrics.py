@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from boresight import __version__
+from boresight._native import software_versions
 from boresight.sim.record import Run
 
 __all__ = ["compute_metrics", "estimation_metrics", "reacquisitions", "tracking_metrics"]
@@ -68,6 +69,7 @@ def compute_metrics(run: Run) -> dict[str, Any]:
     return {
         "scenario": s.name,
         "boresight_version": __version__,
+        "environment": software_versions(),
         "planner": s.planner,
         "objective_method": s.objective_method,
         "duration_s": float(run.t[-1]),
