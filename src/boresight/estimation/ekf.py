@@ -20,8 +20,8 @@ from boresight.estimation.base import (
     KalmanEstimator,
     Pose,
     _Innovation,
-    block_diag2,
 )
+from boresight.estimation.linalg import block_diag2
 from boresight.estimation.models import PixelMeasurementModel, ProcessModel
 
 __all__ = ["EKF"]

@@ -10,7 +10,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, chi2_ppf, residual_x
+from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, residual_x
+from boresight.estimation.linalg import chi2_ppf
 
 __all__ = ["as_state_series", "nees", "estimation_errors", "average_nees_bounds"]
 

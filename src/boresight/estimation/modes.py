@@ -31,7 +31,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from boresight.estimation.base import STATE_DIM, FloatArray, block_diag2
+from boresight.estimation.base import STATE_DIM, FloatArray
+from boresight.estimation.linalg import block_diag2
 from boresight.estimation.models import ProcessModel
 from boresight.target.model import predict_constant_velocity, target_derivative
 
