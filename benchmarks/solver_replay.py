@@ -9,9 +9,10 @@ Each recorded NLP is solved again on the NLP variant (tracking or recapture) tha
 by every option variant in turn (so a drift of the machine's speed slows all alike), after two
 untimed rounds. Option variants: the planner's own options;
 IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of MUMPS; MUMPS orderings and scaling;
-the adaptive barrier update; no check of each step. Every variant solves the identical
-problems from the identical starts; each reports how far its solutions (scaled variables) are
-from the planner's options'.
+the adaptive barrier update; no check of each step; a slower decrease of the Hessian's
+regularisation from one iteration to the next (IPOPT's ``perturb_dec_fact``). Every variant
+solves the identical problems from the identical starts; each reports how far its solutions
+(scaled variables) are from the planner's options'.
 """
 
 from __future__ import annotations
@@ -49,6 +50,8 @@ VARIANTS = {
     "MUMPS QAMD ordering": {"ipopt.mumps_pivot_order": 6},
     "adaptive barrier update": {"ipopt.mu_strategy": "adaptive"},
     "no check of each step (fast_step_computation)": {"ipopt.fast_step_computation": "yes"},
+    "Hessian regularisation decrease 0.6 (perturb_dec_fact)": {"ipopt.perturb_dec_fact": 0.6},
+    "Hessian regularisation decrease 0.8 (perturb_dec_fact)": {"ipopt.perturb_dec_fact": 0.8},
 }
 
 

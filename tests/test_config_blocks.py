@@ -65,7 +65,8 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                "target_path": "forecast", "recovery_s": 4.0, "lift_cap": True,
                "fallback": "rollout", "max_lift_gap_g": 0.5, "pursuit_guess": True,
                "retry_from_rollouts": True, "hold_tail_s": 2.0, "guesses": "unseen",
-               "tau_slow": 0.02, "slow_speeds_mps": (1.0, 3.0), "slow_speed_window_s": 5.0}
+               "tau_slow": 0.02, "slow_speeds_mps": (1.0, 3.0), "slow_speed_window_s": 5.0,
+               "hessian_perturbation_decrease": 0.5}
     assert set(changes) == set(MPCSpec.model_fields)
     for name, value in changes.items():
         got = build_mpc_settings(MPCSpec(**{name: value}), ObjectiveSpec())

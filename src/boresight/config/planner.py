@@ -111,6 +111,10 @@ class MPCSpec(Spec):
     max_iter: int = Field(default(SolverSettings, "max_iter"), ge=1, le=3000,
                           description="IPOPT iteration cap of one solve per replan "
                           "(repeatable, unlike a wall-time cap).")
+    hessian_perturbation_decrease: float | None = Field(
+        default(SolverSettings, "perturb_dec_fact"), gt=0, lt=1, description="IPOPT's "
+        "perturb_dec_fact: the next iteration's inertia correction first tries this fraction "
+        "of the last Hessian regularisation (None: IPOPT's 1/3).")
     max_solve_time_s: float | None = Field(
         default(SolverSettings, "max_solve_time_s"), gt=0, le=10, description="Wall-clock "
         "deadline of one replan; None: deadline_fraction of the replan period. A safety net: "
@@ -215,7 +219,8 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
                    speed_window_s=spec.slow_speed_window_s),
         solver=rep(SolverSettings(), max_iter=spec.max_iter, max_cold_iter=spec.max_iter,
                    max_solve_time_s=spec.max_solve_time_s,
-                   deadline_fraction=spec.deadline_fraction, jit=spec.jit),
+                   deadline_fraction=spec.deadline_fraction, jit=spec.jit,
+                   perturb_dec_fact=spec.hessian_perturbation_decrease),
         recapture=rep(RecaptureSettings(), enabled=spec.recapture,
                       path=spec.target_path),
         receding=rep(RecedingSettings(), fallback=spec.fallback,

@@ -118,6 +118,9 @@ class SolverSettings:
     first_multistart : at the first call (and after the fallback planner flew) solve from every
         guess and keep the best.
     tol, acceptable_tol, acceptable_iter, hessian, mu_strategy, mu_init_warm : IPOPT options.
+    perturb_dec_fact : IPOPT's ``perturb_dec_fact``, the factor on the last Hessian
+        regularisation that the next iteration's inertia correction tries first (None: IPOPT's
+        1/3).
     jit, jit_flags : compile the node functions with gcc (cached on disk).
     """
 
@@ -134,6 +137,7 @@ class SolverSettings:
     hessian: str = "exact"
     mu_strategy: str = "monotone"
     mu_init_warm: float = 1e-3
+    perturb_dec_fact: float | None = None
     jit: bool = True
     jit_flags: str = "-O1"
 

@@ -134,6 +134,8 @@ class Solvers:
             # MUMPS's scaling, same iterations and solutions on these well-scaled variables
             "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0,
         }
+        if s.perturb_dec_fact is not None:
+            opts["ipopt.perturb_dec_fact"] = s.perturb_dec_fact
         nlp = variant["nlp"]
         warm = dict(opts)
         warm.update({"ipopt.warm_start_init_point": "yes",
