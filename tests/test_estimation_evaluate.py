@@ -7,6 +7,7 @@ import pytest
 from scipy.stats import chi2
 
 from boresight.estimation import average_nees_bounds, estimation_errors, nees
+from boresight.estimation.evaluate import MOTION_PHASES, motion_phases, nees_by_phase
 from boresight.target.state import TargetTrack
 
 
@@ -63,3 +64,32 @@ def test_the_chi_square_quantile_is_scipys_to_the_bit():
     for p in (0.025, 0.5, 0.95, 0.975, 0.99, 0.999, 0.9973):
         for dof in (1, 2, 4, 6, 32, 80):
             assert float(chi2_ppf(p, dof)) == float(chi2.ppf(p, dof)), (p, dof)
+
+
+def test_motion_phases_tell_cruise_turns_speed_changes_and_stops_apart():
+    """10 s straight at 8 m/s, 5 s turning at 0.2 rad/s, 4 s braking at 2 m/s^2, 5 s
+    stopped: each stretch gets its phase (a frame either side of a change may take the
+    neighbour's, the rates being central differences)."""
+    t = np.arange(0.0, 24.0, 0.1)
+    speed = np.select([t < 15.0, t < 19.0], [8.0, 8.0 - 2.0 * (t - 15.0)], default=0.0)
+    heading = np.clip(t - 10.0, 0.0, 5.0) * 0.2
+    truth = np.column_stack([np.zeros_like(t), np.zeros_like(t), speed, heading])
+    ph = motion_phases(t, truth)
+    name = np.array(MOTION_PHASES)[ph]
+    for lo, hi, want in [(0.2, 9.8, "cruise"), (10.2, 14.8, "turning"),
+                         (15.2, 18.7, "speed change"), (19.2, 23.9, "stopped")]:
+        inside = (t > lo) & (t < hi)
+        assert set(name[inside]) == {want}, (lo, hi, set(name[inside]))
+    with pytest.raises(ValueError, match="times"):
+        motion_phases(t[:-1], truth)
+
+
+def test_nees_by_phase_groups_the_finite_values():
+    phases = np.array([0, 0, 0, 1, 3, 3])
+    values = np.array([1.0, 2.0, 6.0, 9.0, np.nan, 4.0])
+    got = nees_by_phase(phases, values)
+    assert set(got) == {"cruise", "turning", "stopped"}          # no speed change occurs
+    assert got["cruise"] == pytest.approx({"share": 0.6, "mean": 3.0, "median": 2.0})
+    assert got["turning"] == pytest.approx({"share": 0.2, "mean": 9.0, "median": 9.0})
+    assert got["stopped"] == pytest.approx({"share": 0.2, "mean": 4.0, "median": 4.0})
+    assert sum(v["share"] for v in got.values()) == pytest.approx(1.0)

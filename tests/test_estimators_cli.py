@@ -128,6 +128,10 @@ def test_the_comparison_reports_every_filter_and_the_per_step_consistency(tmp_pa
     assert 0.0 <= imm["nees_time_fraction_in_bounds"] <= 1.0
     assert imm["nees_time_fraction_in_bounds"] + imm["nees_time_fraction_below"] + \
         imm["nees_time_fraction_above"] == pytest.approx(1.0)
+    phases = imm["nees_by_phase"]                 # where the NEES sits, by what the target does
+    assert set(phases) <= {"cruise", "turning", "speed change", "stopped"} and phases
+    assert sum(p["share"] for p in phases.values()) == pytest.approx(1.0)
+    assert all(p["mean"] > 0.0 and p["median"] > 0.0 for p in phases.values())
     assert imm["fraction_in_view_minus_truth"] == pytest.approx(
         imm["fraction_in_view_mean"] - truth["fraction_in_view_mean"])
     assert "nees_mean" not in truth

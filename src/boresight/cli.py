@@ -201,7 +201,7 @@ def estimators(
                  "sensor": sc.sensor.model_dump(mode="json"), "rows": rows},
                 indent=2) + "\n")
             buf = io.StringIO()
-            flat = [{k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()}
+            flat = [{k: (json.dumps(v) if isinstance(v, list | dict) else v) for k, v in r.items()}
                     for r in rows]
             w = csv.DictWriter(buf, fieldnames=list(dict.fromkeys(k for r in flat for k in r)))
             w.writeheader()

@@ -13,7 +13,11 @@ from numpy.typing import ArrayLike
 from boresight.estimation.base import HEADING, STATE_DIM, FloatArray, residual_x
 from boresight.estimation.linalg import chi2_ppf
 
-__all__ = ["as_state_series", "nees", "estimation_errors", "average_nees_bounds"]
+__all__ = ["as_state_series", "nees", "estimation_errors", "average_nees_bounds",
+           "MOTION_PHASES", "motion_phases", "nees_by_phase"]
+
+#: what the true target does at a frame (:func:`motion_phases`)
+MOTION_PHASES = ("cruise", "turning", "speed change", "stopped")
 
 
 def as_state_series(truth: Any) -> FloatArray:
@@ -95,3 +99,36 @@ def average_nees_bounds(n_runs: int, dof: int = STATE_DIM, probability: float = 
     lo, hi = chi2_ppf(np.array([(1.0 - probability) / 2.0, (1.0 + probability) / 2.0]),
                       n_runs * dof)
     return float(lo / n_runs), float(hi / n_runs)
+
+
+def motion_phases(t: ArrayLike, truth: Any, stopped_mps: float = 0.3,
+                  turn_rate_rad_s: float = 0.05, accel_mps2: float = 0.2) -> np.ndarray:
+    """What the true target does at each time, an index into :data:`MOTION_PHASES`:
+    ``stopped`` below ``stopped_mps``; else ``turning`` while its heading changes faster than
+    ``turn_rate_rad_s``; else ``speed change`` while its speed changes faster than
+    ``accel_mps2``; else ``cruise``. Rates are central differences of the truth over ``t``."""
+    x = as_state_series(truth)
+    tt = np.asarray(t, dtype=float)
+    if x.shape[0] != tt.size:
+        raise ValueError(f"t has {tt.size} times for {x.shape[0]} states")
+    if tt.size < 2:
+        return np.where(x[:, 2] < stopped_mps, 3, 0)
+    turn = np.abs(np.gradient(np.unwrap(x[:, HEADING]), tt))
+    accel = np.abs(np.gradient(x[:, 2], tt))
+    return np.select([x[:, 2] < stopped_mps, turn > turn_rate_rad_s, accel > accel_mps2],
+                     [3, 1, 2], default=0)
+
+
+def nees_by_phase(phases: ArrayLike, values: ArrayLike) -> dict[str, dict[str, float]]:
+    """The NEES ``values`` grouped by the motion ``phases`` (:func:`motion_phases`): for each
+    phase that occurs, its ``share`` of the finite values, their ``mean`` and ``median`` --
+    where a filter is over-confident (mean above the state dimension) or under-confident."""
+    ph, v = np.asarray(phases), np.asarray(values, dtype=float)
+    ok = np.isfinite(v)
+    out: dict[str, dict[str, float]] = {}
+    for i, name in enumerate(MOTION_PHASES):
+        m = ok & (ph == i)
+        if np.any(m):
+            out[name] = {"share": float(m.sum() / ok.sum()), "mean": float(v[m].mean()),
+                         "median": float(np.median(v[m]))}
+    return out

@@ -26,7 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from boresight.estimation.evaluate import average_nees_bounds, estimation_errors, nees
+from boresight.estimation.evaluate import (
+    average_nees_bounds,
+    estimation_errors,
+    motion_phases,
+    nees,
+    nees_by_phase,
+)
 
 __all__ = ["FilterRun", "EstimatorRunError", "run_filter_case", "FILTER_KINDS",
            "compare_estimators", "table_rows", "fig5"]
@@ -214,6 +220,9 @@ def _error_columns(rs: list[FilterRun]) -> dict[str, Any]:
         "rejected_fraction_mean": float(np.mean([r.rejected_fraction for r in rs])),
         "reinitialisations_mean": float(np.mean([r.reinitialisations for r in rs])),
         "position_error_m_mean": float(np.mean(np.hypot(*(mean[:, :2] - truth[:, :2]).T))),
+        "nees_by_phase": nees_by_phase(
+            np.concatenate([motion_phases(r.t, r.truth) for r in rs]),
+            np.concatenate([nees(r.truth, r.mean, r.cov) for r in rs])),
     })
     return row
 
