@@ -111,12 +111,13 @@ def motion_phases(t: ArrayLike, truth: Any, stopped_mps: float = 0.3,
     tt = np.asarray(t, dtype=float)
     if x.shape[0] != tt.size:
         raise ValueError(f"t has {tt.size} times for {x.shape[0]} states")
+    cruise, turning, speed_change, stopped = range(len(MOTION_PHASES))
     if tt.size < 2:
-        return np.where(x[:, 2] < stopped_mps, 3, 0)
+        return np.where(x[:, 2] < stopped_mps, stopped, cruise)
     turn = np.abs(np.gradient(np.unwrap(x[:, HEADING]), tt))
     accel = np.abs(np.gradient(x[:, 2], tt))
     return np.select([x[:, 2] < stopped_mps, turn > turn_rate_rad_s, accel > accel_mps2],
-                     [3, 1, 2], default=0)
+                     [stopped, turning, speed_change], default=cruise)
 
 
 def nees_by_phase(phases: ArrayLike, values: ArrayLike) -> dict[str, dict[str, float]]:
