@@ -81,6 +81,35 @@ def one(name: str, figures: bool, overrides: list[str] | None = None) -> dict:
             "planner_ipopt_s": ipopt}
 
 
+def reference_workload(repeat: int = 5) -> dict[str, float]:
+    """The machine's speed now, on a fixed workload like a run's two halves (median of
+    ``repeat``): ``python_s``, a pure-Python loop; ``ipopt_s``, IPOPT with MUMPS solving a
+    100-variable chained Rosenbrock from a fixed start (exact Hessian, CasADi's own
+    derivatives); ``memory_s``, summing a 64-MB array (memory bandwidth, past the caches).
+    If a run's wall time drifts while these do not, the drift is not the processor's speed
+    at large."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", 100)
+    f = ca.sum1(100.0 * (x[1:] - x[:-1] ** 2) ** 2 + (1.0 - x[:-1]) ** 2)
+    solver = ca.nlpsol("reference", "ipopt", {"x": x, "f": f},
+                       {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"})
+    x0 = np.tile([-1.2, 1.0], 50)
+    big = np.ones(8 << 20)
+
+    def timed(work) -> float:
+        ts = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            work()
+            ts.append(time.perf_counter() - t0)
+        return float(np.median(ts))
+
+    return {"python_s": timed(lambda: sum(i * i for i in range(300_000))),
+            "ipopt_s": timed(lambda: solver(x0=x0)),
+            "memory_s": timed(lambda: big.sum())}
+
+
 def main(argv: list[str] | None = None) -> int:
     from boresight import __version__
     from boresight._native import machine_info
@@ -95,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "run_wall.json")
     a = ap.parse_args(argv)
+    reference = {"before": reference_workload()}
     summary, rows = {}, []
     for name in a.scenarios.split(","):
         one(name, a.figures, a.overrides)          # compile and warm the caches
@@ -116,10 +146,15 @@ def main(argv: list[str] | None = None) -> int:
               + ", ".join(f"{k} {v:.2f}" for k, v in parts.items()) + "; IPOPT "
               + ", ".join(f"{k} {v:.2f}" for k, v in s["planner_ipopt_s_median"].items()),
               flush=True)
+    reference["after"] = reference_workload()
+    print("reference workload (the machine's speed) before / after: " + ", ".join(
+        f"{k} {1e3 * reference['before'][k]:.1f} / {1e3 * reference['after'][k]:.1f} ms"
+        for k in reference["before"]))
     write_json_atomic(a.out, {"benchmark": "run_wall", "boresight_version": __version__,
                               "machine": {**machine_info(),
                                           "load_1min": os.getloadavg()[0]},
-                              "single_thread": True, "overrides": a.overrides, "summary": summary,
+                              "single_thread": True, "overrides": a.overrides,
+                              "reference_workload_s": reference, "summary": summary,
                               "runs": rows})
     print(f"wrote {a.out}")
     return 0

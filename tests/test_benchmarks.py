@@ -72,6 +72,10 @@ def test_run_wall_splits_a_run_into_its_parts(tmp_path):
     assert sum(parts.values()) == pytest.approx(s["simulate_s_median"], rel=1e-9)
     assert s["planner_ipopt_s_median"]["ipopt_total"] > 0.0
     assert 0.0 <= s["fraction_in_view"] <= 1.0
+    ref = doc["reference_workload_s"]              # the machine's speed before and after
+    assert set(ref) == {"before", "after"}
+    assert all(set(r) == {"python_s", "ipopt_s", "memory_s"} and min(r.values()) > 0.0
+               for r in ref.values())
 
 
 def test_offline_optimum_solves_a_short_run_and_checks_it_on_the_grid(tmp_path):
