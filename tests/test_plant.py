@@ -426,6 +426,31 @@ def test_in_turbulence_the_planner_starts_from_the_air_data(mode):
     assert np.max(np.abs(np.array(gusted) - run.x_air[k, 3:6])) > 2.0
 
 
+def test_a_longer_wind_estimate_time_constant_passes_less_of_the_gusts_to_the_planner():
+    """``planner.wind_tau_s`` is the on-board wind estimate's low-pass: in moderate turbulence
+    the steady wind the planner is told strays less from the true steady wind with 30 s than
+    with the default 5 s (the estimate starts from the first measurement, so its first
+    seconds are left out)."""
+    from boresight.config import load_scenario
+    from boresight.sim.build import build_setup
+    from boresight.sim.closed_loop import simulate
+
+    stray = {}
+    for tau in (5.0, 30.0):
+        sc = load_scenario("paper-sine", ["duration_s=60", "estimator.kind=truth",
+                                          "planner.kind=baseline", f"planner.wind_tau_s={tau}",
+                                          "wind={speed_mps: 10, from_deg: 0, "
+                                          "turbulence: moderate}"])
+        setup = build_setup(sc)
+        assert setup.wind_estimator.tau_s == tau
+        rec = setup.planner = RecordingPlanner(setup.planner)
+        simulate(setup)
+        steady = np.asarray(setup.wind.steady_ned)
+        w = np.array([w for t, _, w in rec.states if t >= 20.0])
+        stray[tau] = float(np.sqrt(np.mean(np.sum((w - steady) ** 2, axis=1))))
+    assert stray[30.0] < 0.7 * stray[5.0], stray
+
+
 def test_the_rigid_body_in_wind_starts_from_its_ground_velocity_less_the_wind():
     """The paper's rigid body is not pushed by the air: its planner state stays the ground
     velocity less the steady wind the planner is told, gusts and all."""

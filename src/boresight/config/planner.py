@@ -13,6 +13,7 @@ from boresight.aircraft import AircraftParams, Envelope
 from boresight.camera import Camera
 from boresight.config._base import Spec, build_dataclass, default
 from boresight.config.objective import ObjectiveSpec, build_objective
+from boresight.estimation.wind import WindEstimator
 from boresight.planning.base import Planner
 from boresight.planning.baselines import BaselinePlanner, BaselineSettings
 from boresight.planning.horizon import DynamicHorizon, FixedHorizon, HorizonPolicy
@@ -190,6 +191,10 @@ class PlannerSpec(Spec):
         "estimate", description="The steady wind the planner's air-relative model flies in: "
         "the on-board estimate (ground minus air velocity, filtered), the true steady wind, "
         "or none (wind-blind).")
+    wind_tau_s: float = Field(default(WindEstimator, "tau_s"), gt=0, le=600, description="Time "
+                              "constant [s] of the on-board wind estimate's low-pass: longer "
+                              "passes less of the turbulence to the planner's steady wind, and "
+                              "follows a change of the wind later.")
     belief: Literal["estimate", "truth"] = Field(
         "estimate", description="What the planner is given of the target: the filter's "
         "estimate, or the true state while the filter still runs and is scored -- its errors "

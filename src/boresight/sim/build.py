@@ -49,7 +49,8 @@ def build_setup(sc: Scenario, on_build: Callable[[str], None] | None = None) -> 
                  sensor=build_sensor(sc.sensor, sc.occlusions, cam, sc.seed), tracker=tracker,
                  sensor_rng=sensing_rng, description=sc.description, plant=plant,
                  inner_loop=inner_loop, wind=wind,
-                 wind_estimator=WindEstimator() if wind is not None else None,
+                 wind_estimator=(WindEstimator(tau_s=sc.planner.wind_tau_s)
+                                 if wind is not None else None),
                  planner_wind=sc.planner.wind, planner_belief=sc.planner.belief,
                  wind_rng=wind_rng,
                  wind_info=sc.wind.model_dump(mode="json") if wind is not None else {})
