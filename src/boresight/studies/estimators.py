@@ -200,7 +200,8 @@ def _error_columns(rs: list[FilterRun]) -> dict[str, Any]:
     cov = np.concatenate([r.cov for r in rs])
     err = estimation_errors(truth, mean, cov)
     n = min(r.t.size for r in rs)
-    steps = np.stack([nees(r.truth[:n], r.mean[:n], r.cov[:n]) for r in rs])
+    per_run = [nees(r.truth, r.mean, r.cov) for r in rs]      # each run's NEES, once
+    steps = np.stack([v[:n] for v in per_run])
     per_time = np.nanmean(steps, axis=0)
     lo, hi = average_nees_bounds(len(rs))
     # each step against the bounds of the runs that have a NEES there (all, after the first fix)
@@ -221,8 +222,7 @@ def _error_columns(rs: list[FilterRun]) -> dict[str, Any]:
         "reinitialisations_mean": float(np.mean([r.reinitialisations for r in rs])),
         "position_error_m_mean": float(np.mean(np.hypot(*(mean[:, :2] - truth[:, :2]).T))),
         "nees_by_phase": nees_by_phase(
-            np.concatenate([motion_phases(r.t, r.truth) for r in rs]),
-            np.concatenate([nees(r.truth, r.mean, r.cov) for r in rs])),
+            np.concatenate([motion_phases(r.t, r.truth) for r in rs]), np.concatenate(per_run)),
     })
     return row
 
