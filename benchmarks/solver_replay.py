@@ -10,7 +10,8 @@ by every option variant in turn (so a drift of the machine's speed slows all ali
 untimed rounds. Option variants: the planner's own options;
 IPOPT's limited-memory (L-BFGS) Hessian; SPRAL instead of MUMPS; MUMPS orderings and scaling;
 the adaptive barrier update; no check of each step; a slower decrease of the Hessian's
-regularisation from one iteration to the next (IPOPT's ``perturb_dec_fact``). Every variant
+regularisation from one iteration to the next (IPOPT's ``perturb_dec_fact``); the convexified
+Hessian (``planner.mpc.hessian: convexified``, the same NLP built with it). Every variant
 solves the identical problems from the identical starts; each reports how far its solutions
 (scaled variables) are from the planner's options'.
 """
@@ -18,6 +19,7 @@ solves the identical problems from the identical starts; each reports how far it
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -37,6 +39,7 @@ from boresight import __version__  # noqa: E402
 from boresight.config import load_scenario  # noqa: E402
 from boresight.io import write_json_atomic  # noqa: E402
 from boresight.planning.mpc.recovery import Bounds  # noqa: E402
+from boresight.planning.mpc.transcription import Transcription  # noqa: E402
 from boresight.sim.build import build_setup  # noqa: E402
 from boresight.sim.closed_loop import simulate  # noqa: E402
 
@@ -52,7 +55,19 @@ VARIANTS = {
     "no check of each step (fast_step_computation)": {"ipopt.fast_step_computation": "yes"},
     "Hessian regularisation decrease 0.6 (perturb_dec_fact)": {"ipopt.perturb_dec_fact": 0.6},
     "Hessian regularisation decrease 0.8 (perturb_dec_fact)": {"ipopt.perturb_dec_fact": 0.8},
+    "convexified Hessian (planner.mpc.hessian: convexified)": {"hess_lag": "convexified"},
 }
+
+
+def convexified_hessians(planner: Any, built: dict[int, tuple]) -> dict[int, Any]:
+    """For each recorded solver, the convexified Hessian of its NLP variant: the same NLP
+    built with ``hessian: convexified`` (its objective, constraints and derivatives are the
+    recorded one's; only ``hess_lag`` differs)."""
+    tr = planner.tr
+    twin = Transcription(tr.params, tr.env, dataclasses.replace(
+        tr.s, solver=dataclasses.replace(tr.s.solver, hessian="convexified")))
+    index = {id(v["nlp"]): i for i, v in enumerate(tr.variants)}
+    return {key: twin.variants[index[id(nlp)]]["hess_l"] for key, (_, nlp, _) in built.items()}
 
 
 def record_warm_nlps(scenario: str, overrides: list[str]) -> tuple[dict[int, tuple], list, Any]:
@@ -100,14 +115,22 @@ def main(argv: list[str] | None = None) -> int:
                     default=Path(__file__).parent / "results" / "solver_replay.json")
     a = ap.parse_args(argv)
 
-    built, records, _ = record_warm_nlps(a.scenario, a.overrides)
+    built, records, planner = record_warm_nlps(a.scenario, a.overrides)
     nlpsol = ca.nlpsol
+    convex = convexified_hessians(planner, built)
+
+    def options(key: int, opts: dict, extra: dict) -> dict:
+        if extra.get("hess_lag") == "convexified":
+            extra = {**extra, "hess_lag": convex[key]}
+        return {**opts, **extra}
+
     # every variant's solvers, then the records round-robin over the variants, so that a
     # machine whose speed drifts during the replay slows every variant alike
-    solvers = {label: {key: nlpsol(f"replay{j}_{i}", "ipopt", nlp, {**opts, **extra})
+    solvers = {label: {key: nlpsol(f"replay{j}_{i}", "ipopt", nlp, options(key, opts, extra))
                        for i, (key, (_, nlp, opts)) in enumerate(built.items())}
                for j, (label, extra) in enumerate(VARIANTS.items())}
-    out = {label: {"ms": [], "its": [], "f": [], "x": [], "ok": 0} for label in VARIANTS}
+    out = {label: {"ms": [], "its": [], "f": [], "x": [], "ok": 0, "hess_ms": []}
+           for label in VARIANTS}
     for n, (key, w0, p, lx, lg, b) in enumerate(records[:2] + records):
         for label in VARIANTS:
             solver = solvers[label][key]
@@ -120,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             st, o = solver.stats(), out[label]
             o["ms"].append(ms)
             o["its"].append(st["iter_count"])
+            o["hess_ms"].append(1e3 * float(st.get("t_wall_nlp_hess_l", 0.0)))
             o["f"].append(float(r["f"]))
             o["x"].append(np.asarray(r["x"]).ravel())
             o["ok"] += st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -132,6 +156,9 @@ def main(argv: list[str] | None = None) -> int:
                           "median_ms": float(np.median(ms_a)),
                           "p95_ms": float(np.percentile(ms_a, 95)),
                           "iterations_mean": float(its_a.mean()),
+                          "iterations_p95": float(np.percentile(its_a, 95)),
+                          "hessian_ms_per_iteration": float(np.sum(o["hess_ms"])
+                                                            / max(its_a.sum(), 1)),
                           "ms_per_iteration": float(ms_a.sum() / max(its_a.sum(), 1)),
                           "objective_mean": float(np.mean(o["f"])),
                           "max_solution_difference": dx}

@@ -112,6 +112,11 @@ class MPCSpec(Spec):
     max_iter: int = Field(default(SolverSettings, "max_iter"), ge=1, le=3000,
                           description="IPOPT iteration cap of one solve per replan "
                           "(repeatable, unlike a wall-time cap).")
+    hessian: Literal["exact", "convexified"] = Field(
+        default(SolverSettings, "hessian"), description="The Lagrangian Hessian IPOPT "
+        "solves with: exact, or convexified -- each node's interior and end blocks projected "
+        "onto the positive semi-definite cone (the same NLP and solutions, fewer iterations "
+        "where the reward bends the wrong way; compiled once per machine like the exact one).")
     hessian_perturbation_decrease: float | None = Field(
         default(SolverSettings, "perturb_dec_fact"), gt=0, lt=1, description="IPOPT's "
         "perturb_dec_fact: the next iteration's inertia correction first tries this fraction "
@@ -225,7 +230,8 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
         solver=rep(SolverSettings(), max_iter=spec.max_iter, max_cold_iter=spec.max_iter,
                    max_solve_time_s=spec.max_solve_time_s,
                    deadline_fraction=spec.deadline_fraction, jit=spec.jit,
-                   perturb_dec_fact=spec.hessian_perturbation_decrease),
+                   perturb_dec_fact=spec.hessian_perturbation_decrease,
+                   hessian=spec.hessian),
         recapture=rep(RecaptureSettings(), enabled=spec.recapture,
                       path=spec.target_path),
         receding=rep(RecedingSettings(), fallback=spec.fallback,

@@ -117,7 +117,10 @@ class SolverSettings:
     first_deadline_s : the deadline of the first call (the planner's start-up multistart).
     first_multistart : at the first call (and after the fallback planner flew) solve from every
         guess and keep the best.
-    tol, acceptable_tol, acceptable_iter, hessian, mu_strategy, mu_init_warm : IPOPT options.
+    hessian : the Lagrangian Hessian IPOPT is given: "exact", "convexified" (each node's
+        blocks projected onto the positive semi-definite cone, :mod:`.assembly`) or
+        "limited-memory" (IPOPT's own quasi-Newton approximation).
+    tol, acceptable_tol, acceptable_iter, mu_strategy, mu_init_warm : IPOPT options.
     perturb_dec_fact : IPOPT's ``perturb_dec_fact``, the factor on the last Hessian
         regularisation that the next iteration's inertia correction tries first (None: IPOPT's
         1/3).

@@ -121,13 +121,14 @@ class Solvers:
                  accept_defect: float) -> None:
         self.watch = Watch(tr, accept_defect)
         opts: dict[str, Any] = {
-            **derivative_options(variant, s.hessian == "exact"),
+            **derivative_options(variant, s.hessian != "limited-memory"),
             "print_time": False, "record_time": True, "iteration_callback": self.watch,
             "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_cold_iter, "ipopt.tol": s.tol,
             "ipopt.acceptable_tol": s.acceptable_tol,
             "ipopt.acceptable_iter": s.acceptable_iter,
-            "ipopt.hessian_approximation": s.hessian,
+            "ipopt.hessian_approximation": "limited-memory" if s.hessian == "limited-memory"
+            else "exact",
             "ipopt.mu_strategy": s.mu_strategy,
             "ipopt.linear_solver": "mumps",
             # measured (benchmarks/solver_replay.py): ~15 % less time per iteration without

@@ -52,7 +52,8 @@ from boresight.objectives import (
     stage_terms,
     visibility_smooth,
 )
-from boresight.planning.mpc.codegen import built_once, compile_cached, compiler_key, scatter
+from boresight.planning.mpc.assembly import assemble, split_hessian
+from boresight.planning.mpc.codegen import built_once, compile_cached, compiler_key
 from boresight.planning.mpc.layout import (
     INDEX,
     NG,
@@ -97,7 +98,7 @@ class Transcription:
         self.g_block = 12 + _N_INTERIOR * (M - 1) + _N_END + self.n_lift
         key = (params, N, M, ts.node_growth, ts.fine_nodes, ts.fine_split, compiler_key(),
                settings.recapture.enabled, settings.solver.jit, settings.solver.jit_flags,
-               self.n_lift)
+               self.n_lift, settings.solver.hessian == "convexified")
         built, made = built_once(key, lambda: self._functions(key, on_build))
         self.integrate, self.step, self.variants, compiled, self.codegen_error = built
         self.compiled_now = made and compiled
@@ -139,7 +140,9 @@ class Transcription:
             flat = make()
         node_fns = [flat[4 * i:4 * i + 4] for i in range(n_var)]
         Fint, Fstep = flat[-2:]
-        return Fint, Fstep, [self._assemble(*fs) for fs in node_fns], compiled_now, error
+        convex = settings.solver.hessian == "convexified"
+        return (Fint, Fstep, [assemble(self, *fs, convex) for fs in node_fns], compiled_now,
+                error)
 
     # --- the envelope --------------------------------------------------------------------
     @staticmethod
@@ -189,7 +192,7 @@ class Transcription:
                          -f * e.n_max])
 
     # --- one shooting interval -----------------------------------------------------------
-    def _node_function(self, recap: bool) -> ca.Function:
+    def _node_function(self, recap: bool, parts: bool = False) -> ca.Function:
         """One shooting interval as an SX function (the NLP calls it N times).
 
         Inputs: ``y = (z_{k-1}, v_{k-1}, v_k, z_k)`` (scaled previous node state and control,
@@ -200,7 +203,9 @@ class Transcription:
         rows at every sub-step; an airframe's lift rows]`` and the node's cost (running reward
         and penalties, input-change penalty, terminal terms on the last node and, in the
         ``recap`` variant, the recapture reward at the node end with the mean's tracking reward
-        scaled by ``1 - rho``).
+        scaled by ``1 - rho``). With ``parts`` the cost comes as its three parts instead: the
+        input-change penalty, the terms inside the node and those at its end
+        (:func:`.assembly.split_hessian`).
         """
         M = self.M
         xs, us = ca.DM(X_SCALE), ca.DM(self.u_scale)
@@ -235,6 +240,7 @@ class Transcription:
                               k("tg_e") + k("tg_ve") * (tj - t0), g("tg_d"))
 
         rows, lift_rows, cost = [], [], g("w_du") * ca.sumsqr(v - vp)
+        part = [cost, 0.0, 0.0]   # the cost's input-change, inside-node and node-end terms
         unit = float(self.u_scale[2]) / 8.0
         for j in range(M):
             xk = rk4_step(xk, uk, self.params, h, wind)
@@ -242,9 +248,11 @@ class Transcription:
             tj = dt * t_start + (j + 1) * h
             tr, sh = stage_terms(xe, target_at(tj), cam, objective,
                                  k("tau") + g("tau_rate") * (tj - t0))
-            cost = cost - h * ((1.0 - rho) * tr + sh) + h * g("w_rates") * ca.sumsqr(xe[9:12]) \
-                + h * g("w_vw") * (xe[4] ** 2 + g("c_w") * xe[5] ** 2) \
-                + h * g("w_lift") * lift_defect(xe, uk, P, unit) ** 2
+            terms = (h * ((1.0 - rho) * tr + sh), h * g("w_rates") * ca.sumsqr(xe[9:12]),
+                     h * g("w_vw") * (xe[4] ** 2 + g("c_w") * xe[5] ** 2),
+                     h * g("w_lift") * lift_defect(xe, uk, P, unit) ** 2)
+            cost = cost - terms[0] + terms[1] + terms[2] + terms[3]
+            part[1 + (j == M - 1)] += -terms[0] + terms[1] + terms[2] + terms[3]
             rows.append(self.envelope_rows(xe, P, interior=j < M - 1))
             if self.n_lift:
                 lift_rows.append(lift_capacity(xe, uk, P, unit))
@@ -257,16 +265,20 @@ class Transcription:
             c = cos_off_axis((xN[0], xN[1], xN[2]), (xN[6], xN[7], xN[8]), p_i, mount)
             exp_vis = exp_vis + P[INDEX["w_sigma"] + i] * visibility_smooth(
                 c, fov, g("tau_recapture")) * range_gate_smooth(slant_range(xN, p_i), rmax, 20.0)
-        cost = cost - rho * g("w_recapture") * dt * t_len * exp_vis
+        recapture = rho * g("w_recapture") * dt * t_len * exp_vis
+        cost = cost - recapture
         p_tN = target_at(dt * (t_start + t_len))
-        cost = cost + last * (
+        terminal = last * (
             -wt.terminal_cos_xi * cos_xi_state(xN, p_tN, mount)
             + wt.terminal_range * range_penalty(slant_range(xN, p_tN), soft_range(rmax))
             + wt.terminal_offset * footprint_offset_sq(xN, p_tN, mount, fov))
+        cost = cost + terminal
+        part[2] += terminal - recapture
         # shooting defect (scaled), envelope rows, the lift rows of an airframe
         gv = ca.vertcat(z - xk / xs, *rows, *lift_rows)
-        return ca.Function("mpc_rnode" if recap else "mpc_node", [y, P, Pk, t_start, t_len, last],
-                           [gv, cost])
+        name = "mpc_rnode" if recap else "mpc_node"
+        return ca.Function(name + "_parts" * parts, [y, P, Pk, t_start, t_len, last],
+                           [gv, *part] if parts else [gv, cost])
 
     def node_times(self) -> tuple[np.ndarray, np.ndarray]:
         """Node start times and lengths in units of ``dt = T_hor / N`` (they sum to N): the
@@ -285,59 +297,24 @@ class Transcription:
         return self._node_times
 
     def _node_derivatives(self, recap: bool) -> list[ca.Function]:
-        """The node function, its constraint Jacobian, cost gradient and Lagrangian Hessian."""
+        """The node function, its constraint Jacobian, cost gradient and Lagrangian Hessian
+        (convexified: its split blocks, :func:`.assembly.split_hessian`)."""
         Fn = self._node_function(recap)
         pre = "mpc_rnode" if recap else "mpc_node"
         y, P, Pk, ts, tl, last = [Fn.sx_in(i) for i in range(6)]
         g_n, c_n = Fn(y, P, Pk, ts, tl, last)
         lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g_n.numel())
         Jg_n = ca.jacobian(g_n, y)
-        H_n = ca.tril(ca.hessian(lam_f * c_n + ca.dot(lam_g, g_n), y)[0])
         args_sx = [y, P, Pk, ts, tl, last]
         Fj = ca.Function(pre + "_jac", args_sx, [Jg_n])
         Fgr = ca.Function(pre + "_grad", args_sx, [ca.gradient(c_n, y)])
-        Fh = ca.Function(pre + "_hess", [*args_sx, lam_f, lam_g], [H_n])
-        return [Fn, Fj, Fgr, Fh]
-
-    def _assemble(self, Fn: Any, Fj: Any, Fgr: Any, Fh: Any) -> dict[str, Any]:
-        """Outer (MX) assembly over the nodes: the NLP and its sparse derivatives."""
-        N = self.N
-        W, Pm = ca.MX.sym("x", self.nw), ca.MX.sym("p", self.np)
-        Lf, Lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.g_block * N)
-        blk = ca.reshape(W, 18, N)
-        Z, V = blk[0:12, :], blk[12:18, :]
-        Pg = Pm[0:NG]
-        PK = ca.reshape(Pm[NG:], NK, N)
-        x0s, ups = Pg[0:12] / ca.DM(X_SCALE), Pg[12:18] / ca.DM(self.u_scale)
-        Y = ca.vertcat(ca.horzcat(x0s, Z[:, 0:N - 1]), ca.horzcat(ups, V[:, 0:N - 1]), V, Z)
-        t_s, t_l = self.node_times()
-        node_args = [Y, ca.repmat(Pg, 1, N), PK, ca.DM(t_s).T, ca.DM(t_l).T,
-                     ca.DM(np.r_[np.zeros(N - 1), 1.0]).T]
-        G, C = Fn.map(N, "serial")(*node_args)
-        f_expr, g_expr = ca.sum2(C), ca.vec(G)
-        Jb = Fj.map(N, "serial")(*node_args)
-        gb = Fgr.map(N, "serial")(*node_args)
-        Hb = Fh.map(N, "serial")(*node_args, ca.repmat(Lf, 1, N),
-                                 ca.reshape(Lg, self.g_block, N))
-        # local variable index -> global index (-1: a parameter, x0 or u_prev of node 0)
-        gidx = np.empty((N, _NY), dtype=int)
-        for k in range(N):
-            prev = np.r_[18 * (k - 1) + np.arange(12), 18 * (k - 1) + 12 + np.arange(6)]
-            gidx[k] = np.r_[prev if k > 0 else -np.ones(18, dtype=int),
-                            18 * k + 12 + np.arange(6), 18 * k + np.arange(12)]
-        grad = scatter(gb, gidx, None, self.nw, 1, sym=False)
-        jac = scatter(Jb, gidx, self.g_block, self.g_block * N, self.nw, sym=False)
-        hess = scatter(Hb, gidx, None, self.nw, self.nw, sym=True)
-        return {
-            "nlp": {"x": W, "p": Pm, "f": f_expr, "g": g_expr},
-            "grad_f": ca.Function("nlp_grad_f", [W, Pm], [f_expr, ca.densify(grad)],
-                                  ["x", "p"], ["f", "grad_f_x"]),
-            "jac_g": ca.Function("nlp_jac_g", [W, Pm], [g_expr, jac], ["x", "p"],
-                                 ["g", "jac_g_x"]),
-            "hess_l": ca.Function("nlp_hess_l", [W, Pm, Lf, Lg], [hess],
-                                  ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-            "fg": ca.Function("nlp_fg", [W, Pm], [f_expr, g_expr]),
-        }
+        if self.s.solver.hessian == "convexified":
+            n_end = 12 + _N_INTERIOR * (self.M - 1)   # the node end's rows: its envelope
+            end_rows = list(range(n_end, n_end + _N_END)) + [self.g_block - 1] * (self.n_lift > 0)
+            return [Fn, Fj, Fgr, split_hessian(self._node_function(recap, True),
+                                               np.array(end_rows))]
+        H_n = ca.tril(ca.hessian(lam_f * c_n + ca.dot(lam_g, g_n), y)[0])
+        return [Fn, Fj, Fgr, ca.Function(pre + "_hess", [*args_sx, lam_f, lam_g], [H_n])]
 
     # --- variables and parameters --------------------------------------------------------
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
