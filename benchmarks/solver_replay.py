@@ -3,7 +3,8 @@ NLP it solved (start point, multipliers, parameters), then solve the same NLPs a
 option variants and compare time, iterations and objective. Single thread; writes one JSON
 (default benchmarks/results/solver_replay.json).
 
-    python benchmarks/solver_replay.py [--scenario paper-sine] [--set KEY=VALUE] [--out FILE]
+    python benchmarks/solver_replay.py [--scenario paper-sine] [--set KEY=VALUE] [--only TEXT]
+                                       [--out FILE]
 
 Each recorded NLP is solved again on the NLP variant (tracking or recapture) that solved it,
 by every option variant in turn (so a drift of the machine's speed slows all alike), after two
@@ -113,7 +114,12 @@ def main(argv: list[str] | None = None) -> int:
                     metavar="KEY=VALUE", help="a scenario override (repeatable)")
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "solver_replay.json")
+    ap.add_argument("--only", action="append", default=[], metavar="TEXT",
+                    help="replay only the variants whose label contains TEXT (repeatable; "
+                    "the planner's own options are always replayed)")
     a = ap.parse_args(argv)
+    variants = {label: extra for n, (label, extra) in enumerate(VARIANTS.items())
+                if n == 0 or not a.only or any(t in label for t in a.only)}
 
     built, records, planner = record_warm_nlps(a.scenario, a.overrides)
     nlpsol = ca.nlpsol
@@ -128,11 +134,11 @@ def main(argv: list[str] | None = None) -> int:
     # machine whose speed drifts during the replay slows every variant alike
     solvers = {label: {key: nlpsol(f"replay{j}_{i}", "ipopt", nlp, options(key, opts, extra))
                        for i, (key, (_, nlp, opts)) in enumerate(built.items())}
-               for j, (label, extra) in enumerate(VARIANTS.items())}
+               for j, (label, extra) in enumerate(variants.items())}
     out = {label: {"ms": [], "its": [], "f": [], "x": [], "ok": 0, "hess_ms": []}
-           for label in VARIANTS}
+           for label in variants}
     for n, (key, w0, p, lx, lg, b) in enumerate(records[:2] + records):
-        for label in VARIANTS:
+        for label in variants:
             solver = solvers[label][key]
             t0 = time.perf_counter()
             r = solver(x0=w0, p=p, lbx=b.lbw, ubx=b.ubw, lbg=b.lbg, ubg=b.ubg,
@@ -147,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
             o["f"].append(float(r["f"]))
             o["x"].append(np.asarray(r["x"]).ravel())
             o["ok"] += st["return_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-    ref = out[next(iter(VARIANTS))]["x"]    # the planner's own options
+    ref = out[next(iter(variants))]["x"]    # the planner's own options
     results: dict[str, dict] = {}
     for label, o in out.items():
         ms_a, its_a = np.array(o["ms"]), np.array(o["its"])

@@ -111,6 +111,7 @@ class ConvexifiedHessian(ca.Callback):
             valid = (gi >= 0).astype(float)
             self.mask.append(valid[:, :, None] * valid[:, None, :])
         self.nnz = self.sp.nnz()
+        self._buf: Any = None
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -135,11 +136,21 @@ class ConvexifiedHessian(ca.Callback):
         return True
 
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
-        out = self.blocks(*(np.frombuffer(a) for a in arg))
+        """One Hessian: the split blocks evaluated into preallocated arrays (CasADi's buffer
+        interface, no conversions), projected, summed into IPOPT's buffer."""
+        if self._buf is None:
+            self._out = [np.zeros(self.blocks.nnz_out(i)) for i in range(3)]
+            self._buf = self.blocks.buffer()
+            for i, o in enumerate(self._out):
+                self._buf[0].set_res(i, memoryview(o))
+        buf, evaluate = self._buf
+        for i, a in enumerate(arg):
+            buf.set_arg(i, a)
+        evaluate()
         vals = []
-        for n, (H, (b, _)) in enumerate(zip(out, self.parts, strict=True)):
-            m = len(b)
-            B = np.asarray(H).reshape(m, self.N, m).transpose(1, 0, 2) * self.mask[n]
+        for n, (H, (b, _)) in enumerate(zip(self._out, self.parts, strict=True)):
+            m = len(b)   # H: the (m, m N) blocks side by side, column-major
+            B = H.reshape(self.N, m, m).transpose(0, 2, 1) * self.mask[n]
             if n < 2:
                 B = project_psd(B)
             vals.append(B.ravel()[self.keep[n]])
