@@ -19,7 +19,7 @@ from boresight.planning.mpc import (
     SolverSettings,
     TranscriptionSettings,
 )
-from boresight.planning.mpc.assembly import global_index
+from boresight.planning.mpc.assembly import global_index, project_psd
 from boresight.planning.mpc.layout import NodeTargets
 from boresight.planning.mpc.solver import Solvers, solve
 from boresight.sim.closed_loop import initial_state
@@ -127,3 +127,22 @@ def test_both_hessians_solve_to_the_same_plan(planners):
     back = solve(se.warm, tr, mine.w, p, mine.lam_x, mine.lam_g)
     assert back.ok and back.iterations <= 8
     np.testing.assert_allclose(back.w, mine.w, atol=1e-5)
+
+
+def test_the_projection_splits_uncoupled_variables_and_equals_the_full_eigenproblem():
+    """Projected component by component (variables no matrix couples) or as a whole: the
+    same matrices; negative eigenvalues gone, positive ones kept."""
+    rng = np.random.default_rng(5)
+    n, K = 9, 4
+    B = np.zeros((K, n, n))
+    for comp in ([0, 3, 4], [1, 7], [2], [5, 6, 8]):   # three couplings and a lone variable
+        A = rng.normal(size=(K, len(comp), len(comp)))
+        B[:, np.array(comp)[:, None], np.array(comp)[None, :]] = A + A.transpose(0, 2, 1)
+    B[:, 2, 2] = [-1.0, 2.0, -3.0, 0.5]
+    lam, Q = np.linalg.eigh(B)
+    full = np.matmul(Q * np.maximum(lam, 0.0)[:, None, :], Q.transpose(0, 2, 1))
+    got = project_psd(B)
+    np.testing.assert_allclose(got, full, atol=1e-12)
+    assert np.linalg.eigvalsh(got).min() > -1e-12
+    assert lam.min() < -0.1                        # there was something to remove
+    np.testing.assert_allclose(got[:, 2, 2], [0.0, 2.0, 0.0, 0.5])

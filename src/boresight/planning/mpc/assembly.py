@@ -160,9 +160,47 @@ class ConvexifiedHessian(ca.Callback):
 
 
 def project_psd(B: np.ndarray) -> np.ndarray:
-    """Symmetric matrices ``B[k]`` with their negative eigenvalues set to zero."""
-    lam, Q = np.linalg.eigh(B)
-    return np.matmul(Q * np.maximum(lam, 0.0)[:, None, :], np.transpose(Q, (0, 2, 1)))
+    """Symmetric matrices ``B[k]`` with their negative eigenvalues set to zero.
+
+    The variables that are coupled in no matrix of the stack (the connected components of
+    the stack's nonzero pattern, e.g. a node end's position and attitude apart from its body
+    velocity and rates) are projected apart, each a smaller eigenproblem -- the same result,
+    since a block-diagonal matrix's eigenvectors are its blocks'."""
+    out = np.zeros_like(B)
+    for c in _components(np.any(B != 0.0, axis=0)):
+        if len(c) == 1:
+            out[:, c[0], c[0]] = np.maximum(B[:, c[0], c[0]], 0.0)
+            continue
+        sub = B[:, c[:, None], c[None, :]]
+        lam, Q = np.linalg.eigh(sub)
+        out[:, c[:, None], c[None, :]] = np.matmul(Q * np.maximum(lam, 0.0)[:, None, :],
+                                                    np.transpose(Q, (0, 2, 1)))
+    return out
+
+
+_COMPONENTS: dict[bytes, list[np.ndarray]] = {}
+
+
+def _components(pattern: np.ndarray) -> list[np.ndarray]:
+    """The connected components of a symmetric nonzero ``pattern`` (cached per pattern)."""
+    key = np.packbits(pattern).tobytes() + bytes([pattern.shape[0]])
+    found = _COMPONENTS.get(key)
+    if found is None:
+        n, seen, found = pattern.shape[0], np.zeros(pattern.shape[0], dtype=bool), []
+        for start in range(n):
+            if seen[start] or not pattern[start].any():
+                continue
+            comp, stack = [], [start]
+            seen[start] = True
+            while stack:
+                i = stack.pop()
+                comp.append(i)
+                for j in np.nonzero(pattern[i] & ~seen)[0]:
+                    seen[j] = True
+                    stack.append(int(j))
+            found.append(np.array(sorted(comp)))
+        _COMPONENTS[key] = found
+    return found
 
 
 def assemble(tr: Any, Fn: Any, Fj: Any, Fgr: Any, Fh: Any, convexified: bool) -> dict[str, Any]:
