@@ -24,6 +24,7 @@ README).
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import casadi as ca
@@ -111,7 +112,7 @@ class ConvexifiedHessian(ca.Callback):
             valid = (gi >= 0).astype(float)
             self.mask.append(valid[:, :, None] * valid[:, None, :])
         self.nnz = self.sp.nnz()
-        self._buf: Any = None
+        self._local = threading.local()
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -138,17 +139,19 @@ class ConvexifiedHessian(ca.Callback):
     def eval_buffer(self, arg: tuple[memoryview, ...], res: tuple[memoryview, ...]) -> int:
         """One Hessian: the split blocks evaluated into preallocated arrays (CasADi's buffer
         interface, no conversions), projected, summed into IPOPT's buffer."""
-        if self._buf is None:
-            self._out = [np.zeros(self.blocks.nnz_out(i)) for i in range(3)]
-            self._buf = self.blocks.buffer()
-            for i, o in enumerate(self._out):
-                self._buf[0].set_res(i, memoryview(o))
-        buf, evaluate = self._buf
+        mine = getattr(self._local, "buffers", None)
+        if mine is None:            # per thread: the outputs and CasADi's evaluation buffer
+            outs = [np.zeros(self.blocks.nnz_out(i)) for i in range(3)]
+            buf, evaluate = self.blocks.buffer()
+            for i, o in enumerate(outs):
+                buf.set_res(i, memoryview(o))
+            mine = self._local.buffers = (outs, buf, evaluate)
+        outs, buf, evaluate = mine
         for i, a in enumerate(arg):
             buf.set_arg(i, a)
         evaluate()
         vals = []
-        for n, (H, (b, _)) in enumerate(zip(self._out, self.parts, strict=True)):
+        for n, (H, (b, _)) in enumerate(zip(outs, self.parts, strict=True)):
             m = len(b)   # H: the (m, m N) blocks side by side, column-major
             B = H.reshape(self.N, m, m).transpose(0, 2, 1) * self.mask[n]
             if n < 2:
