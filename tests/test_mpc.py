@@ -81,13 +81,15 @@ def test_closed_loop_never_leaves_the_envelope(closed_loop_run):
     assert run.info.envelope.violations(run.x.T, run.u[:, :3].T, run.u[:, 3:].T) == {}
 
 
-def test_replans_repeat_exactly(parts):
-    """Solves are capped by iterations, not wall time: the same replans give the same plans."""
+@pytest.mark.parametrize("hessian", ["exact", "convexified"])
+def test_replans_repeat_exactly(parts, hessian):
+    """Solves are capped by iterations, not wall time: the same replans give the same plans
+    (with the convexified Hessian too, whose projection runs in LAPACK)."""
     x0 = initial_state(north=-50.0, east=10.0, altitude=120.0, airspeed=20.0, heading=0.0)
     tg = Straight(0.0, 0.0, 4.0, 0.0)
     runs = []
     for _ in range(2):
-        planner = _planner(parts)
+        planner = _planner(parts, settings(max_solve_time_s=2.0, hessian=hessian))
         x, plans = x0.copy(), []
         for k in range(3):
             plan = planner.plan(float(k), x, tg.state(float(k)))

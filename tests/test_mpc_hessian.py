@@ -22,15 +22,18 @@ from boresight.planning.mpc import (
 from boresight.planning.mpc.assembly import global_index, project_psd
 from boresight.planning.mpc.layout import NodeTargets
 from boresight.planning.mpc.solver import Solvers, solve
+from boresight.plant.aerosonde import AerodynamicPlant
 from boresight.sim.closed_loop import initial_state
 from boresight.target import Straight
 
 N = 6
 
 
-def _planner(hessian: str, recapture: bool = False) -> MPCPlanner:
-    """A small, uncompiled planner (the paper's objective, Method 2)."""
-    s = MPCSettings(transcription=TranscriptionSettings(nodes=N),
+def _planner(hessian: str, recapture: bool = False, lift: bool = False) -> MPCPlanner:
+    """A small, uncompiled planner (the paper's objective, Method 2); with ``lift`` an
+    airframe's lift curve, its penalty and its rows (one per sub-step)."""
+    curve = AerodynamicPlant(AircraftParams.aerosonde()).lift_curve() if lift else None
+    s = MPCSettings(transcription=TranscriptionSettings(nodes=N, lift=curve, lift_cap=lift),
                     solver=SolverSettings(jit=False, hessian=hessian, max_solve_time_s=10.0),
                     recapture=RecaptureSettings(enabled=recapture))
     cam = Camera(Mount.degrees(90.0), fov=math.radians(60.0), max_range=600.0)
@@ -67,9 +70,13 @@ def _dense_upper(H) -> np.ndarray:
     return A + np.triu(A, 1).T
 
 
-@pytest.mark.parametrize("variant", [0, 1], ids=["tracking", "recapture"])
-def test_the_split_blocks_sum_to_the_exact_hessian(planners, variant):
-    exact, convex = planners
+@pytest.mark.parametrize("variant, lift", [(0, False), (1, False), (0, True)],
+                         ids=["tracking", "recapture", "airframe-lift-rows"])
+def test_the_split_blocks_sum_to_the_exact_hessian(planners, variant, lift):
+    exact, convex = planners if not lift else (_planner("exact", lift=True),
+                                               _planner("convexified", lift=True))
+    if lift:
+        assert exact.tr.n_lift == exact.tr.M
     w, p, lf, lg = _point(exact.tr, seed=variant, recapture=variant == 1)
     H = _dense_upper(exact.tr.variants[variant]["hess_l"](w, p, lf, lg))
     cb = convex.tr.variants[variant]["hess_l"]

@@ -25,7 +25,9 @@ planner:
   # at the dock and then leaves, 20 s (24 nodes) keeps it longer than the other ops-* built-ins'
   # 16 s (README, "The horizon under the ceiling").
   horizon: {kind: fixed, fixed_s: 20}
-  mpc: {nodes: 24, fine_nodes: 8}
+  # The Lagrangian Hessian convexified node by node: fewer IPOPT iterations at the turn-backs
+  # under the ceiling (README, "The convexified Hessian").
+  mpc: {nodes: 24, fine_nodes: 8, hessian: convexified}
 # Under the ceiling the footprint is ~70 m in radius: the horizon's end state weighs more (aim
 # the camera at the target there, looser on where the aim point is), README "Operating conditions".
 objective: {method: 2, weights: {terminal_cos_xi: 4, terminal_offset: 0.3}}

@@ -20,5 +20,7 @@ planner:
   baseline: {airspeed_mps: 16}
   # the operational planner: a fixed 16-s horizon of 20 nodes, the first 8 half as long
   horizon: {kind: fixed, fixed_s: 16}
-  mpc: {nodes: 20, fine_nodes: 8}
+  # The Lagrangian Hessian convexified node by node: fewer IPOPT iterations at the turn-backs
+  # under the ceiling (README, "The convexified Hessian").
+  mpc: {nodes: 20, fine_nodes: 8, hessian: convexified}
 objective: {method: 2, weights: {terminal_cos_xi: 4, terminal_offset: 0.3}}

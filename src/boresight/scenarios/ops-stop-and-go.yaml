@@ -20,7 +20,9 @@ planner:
   # Eq. 27 shortens the horizon near the target, and every regrowth leaves the shifted plan
   # holding its last forces open loop (README, "Operating conditions").
   horizon: {kind: fixed, fixed_s: 16}
-  mpc: {nodes: 20, fine_nodes: 8}
+  # The Lagrangian Hessian convexified node by node: fewer IPOPT iterations at the turn-backs
+  # under the ceiling (README, "The convexified Hessian").
+  mpc: {nodes: 20, fine_nodes: 8, hessian: convexified}
 # Under the ceiling the footprint is ~70 m in radius: the horizon's end state weighs more (aim
 # the camera at the target there, looser on where the aim point is), README "Operating conditions".
 objective: {method: 2, weights: {terminal_cos_xi: 4, terminal_offset: 0.3}}
