@@ -281,6 +281,11 @@ def test_builtin_studies_validate_and_match_the_paper():
     mc = expand_cases(load_study("monte-carlo"))
     assert len(mc) == 20 and [c.seed for c in mc] == list(range(20))
     assert len({c.sampled["initial.east_m"] for c in mc}) == 20
+    ops = expand_cases(load_study("ops-monte-carlo"))
+    assert len(ops) == 40 and all(
+        90.0 <= c.sampled["initial.altitude_m"] <= 115.0
+        and yaml.safe_load(c.scenario_yaml)["aircraft"]["envelope"]["altitude_max_m"] == 120
+        for c in ops)
     hz = load_study("horizons")
     assert set(hz.variants) == {"fixed-30s", "fixed-40s", "dynamic"}
 
