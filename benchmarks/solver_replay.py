@@ -72,8 +72,9 @@ def convexified_hessians(planner: Any, built: dict[int, tuple]) -> dict[int, Any
 
 
 def record_warm_nlps(scenario: str, overrides: list[str]) -> tuple[dict[int, tuple], list, Any]:
-    """Fly ``scenario`` once on the true target and record every warm-started NLP the MPC
-    solved: ``built`` maps each warm solver (by object id) to ``(solver, nlp, options)`` -- the
+    """Fly ``scenario`` once on the true target with the exact Hessian (the reference every
+    variant is measured against; ``overrides`` may change it) and record every warm-started NLP
+    the MPC solved: ``built`` maps each warm solver (by object id) to ``(solver, nlp, options)`` -- the
     planner has one NLP variant for tracking and one for recapture, and their solvers share
     names -- and each record is ``(solver id, w0, p, lam_x, lam_g, bounds)``; and the planner
     that flew. The options' iteration watch is reset to no deadline (the run's last one has
@@ -98,7 +99,8 @@ def record_warm_nlps(scenario: str, overrides: list[str]) -> tuple[dict[int, tup
 
     mpc_solver.ca.nlpsol, mpc_planner.solve = capture, record
     try:
-        setup = build_setup(load_scenario(scenario, ["estimator.kind=truth", *overrides]))
+        setup = build_setup(load_scenario(
+            scenario, ["estimator.kind=truth", "planner.mpc.hessian=exact", *overrides]))
         simulate(setup)
     finally:
         mpc_solver.ca.nlpsol, mpc_planner.solve = nlpsol, solve
