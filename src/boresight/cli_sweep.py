@@ -28,7 +28,7 @@ def _fail(msg: str, code: int = 2) -> None:
 def sweep(
     study: Annotated[str, typer.Argument(
         help="A study YAML file or a built-in name (placement, horizons, monte-carlo, "
-             "recapture, harbor-fleet, ops-wind).")],
+             "recapture, harbor-fleet, ops-wind, ops-monte-carlo).")],
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Sweep folder (default: sweeps/<study name>); rerunning into the "
                             "same folder resumes, finished cases are not run again.")] = None,

@@ -116,7 +116,8 @@ class MPCSpec(Spec):
         default(SolverSettings, "hessian"), description="The Lagrangian Hessian IPOPT "
         "solves with: exact, or convexified -- each node's interior and end blocks projected "
         "onto the positive semi-definite cone (the same NLP and solutions, fewer iterations "
-        "where the reward bends the wrong way; compiled once per machine like the exact one).")
+        "where the reward bends the wrong way). Measured better under a 120-m ceiling (the "
+        "ops-* built-ins fly it), worse at the paper's 300-m one (README).")
     hessian_perturbation_decrease: float | None = Field(
         default(SolverSettings, "perturb_dec_fact"), gt=0, lt=1, description="IPOPT's "
         "perturb_dec_fact: the next iteration's inertia correction first tries this fraction "
