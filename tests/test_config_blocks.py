@@ -66,7 +66,8 @@ def test_every_mpc_setting_lands_on_the_planner_settings():
                "fallback": "rollout", "max_lift_gap_g": 0.5, "pursuit_guess": True,
                "retry_from_rollouts": True, "hold_tail_s": 2.0, "guesses": "unseen",
                "tau_slow": 0.02, "slow_speeds_mps": (1.0, 3.0), "slow_speed_window_s": 5.0,
-               "hessian_perturbation_decrease": 0.5, "hessian": "convexified"}
+               "hessian_perturbation_decrease": 0.5, "hessian": "convexified",
+               "acceptable_iter": 3}
     assert set(changes) == set(MPCSpec.model_fields)
     for name, value in changes.items():
         got = build_mpc_settings(MPCSpec(**{name: value}), ObjectiveSpec())

@@ -118,6 +118,9 @@ class MPCSpec(Spec):
         "onto the positive semi-definite cone (the same NLP and solutions, fewer iterations "
         "where the reward bends the wrong way). Measured better under a 120-m ceiling (the "
         "ops-* built-ins fly it), worse at the paper's 300-m one (README).")
+    acceptable_iter: int = Field(default(SolverSettings, "acceptable_iter"), ge=1, le=100,
+                                 description="IPOPT's acceptable_iter: a solve ends once this "
+                                 "many successive iterates meet its acceptable tolerance.")
     hessian_perturbation_decrease: float | None = Field(
         default(SolverSettings, "perturb_dec_fact"), gt=0, lt=1, description="IPOPT's "
         "perturb_dec_fact: the next iteration's inertia correction first tries this fraction "
@@ -232,7 +235,7 @@ def build_mpc_settings(spec: MPCSpec, objective: ObjectiveSpec,
                    max_solve_time_s=spec.max_solve_time_s,
                    deadline_fraction=spec.deadline_fraction, jit=spec.jit,
                    perturb_dec_fact=spec.hessian_perturbation_decrease,
-                   hessian=spec.hessian),
+                   hessian=spec.hessian, acceptable_iter=spec.acceptable_iter),
         recapture=rep(RecaptureSettings(), enabled=spec.recapture,
                       path=spec.target_path),
         receding=rep(RecedingSettings(), fallback=spec.fallback,
