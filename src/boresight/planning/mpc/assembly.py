@@ -18,8 +18,9 @@ first two Hessians are projected onto the positive semi-definite cone, their neg
 eigenvalues set to zero (the "project" regularisation of SQP-type MPC solvers), and the three
 are summed. A sum of such blocks is positive semi-definite, so IPOPT's Newton steps are
 descent steps of a convex local model. The NLP, its solutions and their test are the same;
-only the path to a solution changes (fewer iterations at turn-back decisions, measured in the
-README).
+only the path to a solution changes: fewer iterations at turn-back decisions, but a slower
+local convergence that the acceptable-level stop of a few-iteration replan can cut short
+(measured in the README: better under a 120-m ceiling, worse at the paper's 300-m one).
 """
 
 from __future__ import annotations
@@ -94,23 +95,21 @@ class ConvexifiedHessian(ca.Callback):
         self.parts = [(_INSIDE, gidx[:, _INSIDE]), (_END, gidx[:, _END]),
                       (_DU, gidx[:, _DU])]
         rows, cols = [], []
+        self.keep = []   # per part: the entries of its (N, n, n) blocks that are summed, in order
+        self.mask = []   # per part: 0 on node 0's parameter rows and columns
         for _, gi in self.parts:
             a, b = np.broadcast_arrays(gi[:, :, None], gi[:, None, :])
-            keep = (a >= 0) & (b >= 0) & (a <= b)
+            keep = (a >= 0) & (b >= 0) & (a <= b)    # both variables, the upper triangle
             rows.append(a[keep])
             cols.append(b[keep])
+            self.keep.append(keep.ravel())
+            valid = (gi >= 0).astype(float)
+            self.mask.append(valid[:, :, None] * valid[:, None, :])
         r, c = np.concatenate(rows), np.concatenate(cols)
         self.sp = ca.Sparsity.triplet(nw, nw, r.tolist(), c.tolist())
         sr, sc = self.sp.get_triplet()
         position = {(int(i), int(j)): n for n, (i, j) in enumerate(zip(sr, sc, strict=True))}
         self.dest = np.array([position[(int(i), int(j))] for i, j in zip(r, c, strict=True)])
-        self.keep = []   # per part: which entries of the (N, n, n) blocks go where, in order
-        self.mask = []   # per part: 0 on node 0's parameter rows and columns
-        for _, gi in self.parts:
-            a, b = np.broadcast_arrays(gi[:, :, None], gi[:, None, :])
-            self.keep.append(((a >= 0) & (b >= 0) & (a <= b)).ravel())
-            valid = (gi >= 0).astype(float)
-            self.mask.append(valid[:, :, None] * valid[:, None, :])
         self.nnz = self.sp.nnz()
         self._local = threading.local()
         self.construct(name, {})
