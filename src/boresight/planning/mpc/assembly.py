@@ -65,11 +65,10 @@ def split_hessian(Fparts: ca.Function, end_rows: np.ndarray) -> ca.Function:
     y, P, Pk, ts, tl, last = [Fparts.sx_in(i) for i in range(6)]
     g, c_du, c_in, c_end = Fparts(y, P, Pk, ts, tl, last)
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
-    at_end = np.zeros(g.numel(), dtype=bool)
-    at_end[end_rows] = True
-    L_in = lam_f * c_in + ca.dot(lam_g[np.nonzero(~at_end)[0].tolist()],
-                                 g[np.nonzero(~at_end)[0].tolist()])
-    L_end = lam_f * c_end + ca.dot(lam_g[end_rows.tolist()], g[end_rows.tolist()])
+    ends = end_rows.tolist()
+    inside = sorted(set(range(g.numel())) - set(ends))
+    L_in = lam_f * c_in + ca.dot(lam_g[inside], g[inside])
+    L_end = lam_f * c_end + ca.dot(lam_g[ends], g[ends])
     L_du = lam_f * c_du
     H_in, H_end, H_du = (ca.hessian(L, y)[0] for L in (L_in, L_end, L_du))
     for H, block, what in ((H_in, _INSIDE, "interior"), (H_end, _END, "end"),
